@@ -1,0 +1,9 @@
+# The algorithmic core depends on Eigen only; each module is one library target.
+add_subdirectory(base)
+add_subdirectory(grid)
+add_subdirectory(occupancy)
+add_subdirectory(sim)
+
+# Everything of the core, for executables and tests.
+add_library(scrollgrid_core INTERFACE)
+target_link_libraries(scrollgrid_core INTERFACE scrollgrid::occupancy scrollgrid::sim)

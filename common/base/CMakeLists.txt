@@ -1,0 +1,1 @@
+scrollgrid_module(base)

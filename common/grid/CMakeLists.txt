@@ -1,0 +1,1 @@
+scrollgrid_module(grid SOURCES src/geometry.cc DEPS scrollgrid::base Eigen3::Eigen)

@@ -1,0 +1,138 @@
+#pragma once
+// The multiresolution scrolling occupancy grid (thesis ch. 3): per level a 3D circular buffer of uint8
+// log-odds and a uint8 flag grid, scrolling with fine-to-coarse and coarse-to-fine transfer
+// (Algorithm 1, eq. 3.6, 3.7) and once-per-image updates at the finest level that covers a cell.
+// One level with OccupancyParams::ewokBaseline() is the uniform baseline.
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "scrollgrid/base/status.h"
+#include "scrollgrid/grid/geometry.h"
+#include "scrollgrid/occupancy/camera.h"
+#include "scrollgrid/occupancy/log_odds.h"
+#include "scrollgrid/occupancy/raycast.h"
+
+namespace scrollgrid::occupancy {
+
+using grid::Index3;
+using grid::Point3;
+
+// What a scroll does when the parent of a leaving cell has already left its level (large moves).
+enum class ScrollPolicy : std::uint8_t {
+  kRescue,   // send the value to the nearest ancestor still inside its window (default)
+  kLiteral,  // Algorithm 1 as printed: drop it (an observed obstacle may become free)
+};
+
+struct OccupancyGridOptions {
+  grid::GridConfig grid;
+  OccupancyParams params = OccupancyParams::multires();
+  RayCaster caster = RayCaster::kFinestBresenham;
+  ScrollPolicy scroll_policy = ScrollPolicy::kRescue;
+
+  // Baseline uniform grid of REFERENCE.md: one level, ewok occupancy parameters.
+  static OccupancyGridOptions uniformBaseline(int dim_cells, double cell_m);
+  static OccupancyGridOptions multires(const Index3& dims_cells, int num_levels, double finest_cell_m);
+  Status validate() const;
+};
+
+// One cell whose value changed state (free / unknown / occupied), with its value afterwards.
+struct CellChange {
+  std::int8_t level = 0;
+  Index3 cell{0, 0, 0};
+  std::uint8_t value = kUnknown;
+};
+
+struct ScrollReport {
+  Index3 old_centre{0, 0, 0};
+  Index3 new_centre{0, 0, 0};
+  grid::LevelOffsets old_offsets{};
+  grid::LevelOffsets new_offsets{};
+  long long rescued = 0;         // values sent past a parent that had left its level (kRescue)
+  long long lost_obstacles = 0;  // occupied values dropped inside the outer window (kLiteral only)
+  long long discarded = 0;       // values whose whole region left the outer window
+  // Active cells whose state changed by the fine-to-coarse max (a coarse cell inheriting an obstacle).
+  std::vector<CellChange> state_changes;
+
+  bool moved() const { return old_centre != new_centre; }
+};
+
+struct UpdateReport {
+  int rays = 0;           // rays cast (valid pixels or points, duplicates of an end cell skipped)
+  int skipped = 0;        // invalid pixels or non-finite points
+  int cells_updated = 0;  // distinct cells updated once each
+  std::vector<CellChange> flipped;  // cells whose state changed, with their new value
+};
+
+// Full state in the documented layout (docs/STATE.md): per level all cells, occluded ones too, in grid
+// order (gx * dy + gy) * dz + gz with g = v - o^l.
+struct GridState {
+  grid::GridConfig config;
+  grid::LevelOffsets offsets{};
+  std::vector<std::uint8_t> cells;  // num_levels * dx * dy * dz
+};
+
+class OccupancyGrid {
+ public:
+  static Result<OccupancyGrid> create(const OccupancyGridOptions& options);
+
+  const OccupancyGridOptions& options() const { return options_; }
+  const grid::Geometry& geometry() const { return geometry_; }
+  const OccupancyParams& params() const { return options_.params; }
+
+  // --- scrolling (sec. 3.3, Algorithm 1) ---
+  // Centres every level on the robot's finest cell. Fails, leaving the grid unchanged, on a non-finite
+  // position or one beyond the representable range.
+  Result<ScrollReport> scrollTo(const Point3& robot_position_m);
+  ScrollReport scrollToCentre(const Index3& c0);
+  // Scrolls to offsets that centring produces (o^l = (c0 >> l) - d/2 for some c0), else an error.
+  Result<ScrollReport> scrollToOffsets(const grid::LevelOffsets& offsets);
+
+  // --- sensor updates (sec. 3.2) ---
+  // Casts a ray per valid pixel from the camera centre; the camera must be inside the finest level (scroll
+  // first). Bad input (size, camera model, non-finite pose) is rejected with the grid unchanged.
+  Result<UpdateReport> integrateDisparity(const DisparityFrame& frame);
+  // The same for points in the world frame seen from sensor_origin_m.
+  Result<UpdateReport> integratePoints(const Point3& sensor_origin_m, std::span<const Point3> points_m);
+
+  // --- cell access ---
+  std::uint8_t value(int level, const Index3& cell) const { return cells_[geometry_.levelIndex(level, cell)]; }
+  CellState state(int level, const Index3& cell) const { return params().state(value(level, cell)); }
+  // The owner cell of the finest cell v0 and its value; level -1 outside the outer window.
+  int ownerOf(const Index3& v0, Index3* owner_cell) const;
+  // Value at a world point: its owner cell's, unknown outside the grid.
+  std::uint8_t valueAt(const Point3& p_m) const;
+  // Raw write to an active cell (tests and tools); an error if the cell is not active at that level.
+  Status setValue(int level, const Index3& cell, std::uint8_t value);
+  // Storage of one level in circular-buffer order (geometry().wrapIndex).
+  std::span<const std::uint8_t> levelCells(int level) const {
+    return {cells_.data() + static_cast<std::size_t>(level) * geometry_.cellsPerLevel(), geometry_.cellsPerLevel()};
+  }
+
+  // --- state export / import (keyframes) ---
+  GridState exportState() const;
+  // Replaces the whole state; the configuration must match. Validated before anything changes.
+  Status importState(const GridState& state);
+
+  // Bytes this object allocates for cells, flags and scratch.
+  std::size_t allocatedBytes() const;
+
+ private:
+  OccupancyGrid(const OccupancyGridOptions& options, const grid::Geometry& geometry);
+
+  void markMiss(int level, const Index3& cell);
+  void markHit(int level, const Index3& cell);
+  void castOne(const Point3& origin_m, const Point3& end_m, UpdateReport* report);
+  void applyMarks(UpdateReport* report);
+  void maxInto(int level, const Index3& cell, std::uint8_t v, ScrollReport* report);
+
+  OccupancyGridOptions options_;
+  grid::Geometry geometry_;
+  std::vector<std::uint8_t> cells_;  // all levels, level-major, circular order within a level
+  std::vector<std::uint8_t> flags_;  // per image: 0 untouched, kMissFlag, kHitFlag
+  std::vector<std::uint32_t> touched_;  // levelIndex of every flagged cell, in first-touch order
+  std::vector<std::uint64_t> end_keys_;  // scratch for skipping duplicate end cells along an image row
+};
+
+}  // namespace scrollgrid::occupancy

@@ -1,0 +1,390 @@
+#include "scrollgrid/occupancy/occupancy_grid.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <sstream>
+
+#include "scrollgrid/grid/box.h"
+
+namespace scrollgrid::occupancy {
+namespace {
+
+using grid::Box;
+using grid::coveredBox;
+using grid::windowBox;
+
+constexpr std::uint8_t kMissFlag = 1;
+constexpr std::uint8_t kHitFlag = 2;  // a hit wins over a miss: flags only grow within an image
+
+// Robot positions beyond this many finest cells from the origin are refused (int headroom for shifts).
+constexpr double kMaxAbsFineCells = 1 << 28;
+
+std::string describe(const Index3& v) {
+  std::ostringstream s;
+  s << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
+  return s.str();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------
+// Options
+
+OccupancyGridOptions OccupancyGridOptions::uniformBaseline(int dim_cells, double cell_m) {
+  OccupancyGridOptions o;
+  o.grid.num_levels = 1;
+  o.grid.dims_cells = Index3::Constant(dim_cells);
+  o.grid.finest_cell_m = cell_m;
+  o.params = OccupancyParams::ewokBaseline();
+  return o;
+}
+
+OccupancyGridOptions OccupancyGridOptions::multires(const Index3& dims_cells, int num_levels, double finest_cell_m) {
+  OccupancyGridOptions o;
+  o.grid.num_levels = num_levels;
+  o.grid.dims_cells = dims_cells;
+  o.grid.finest_cell_m = finest_cell_m;
+  o.params = OccupancyParams::multires();
+  return o;
+}
+
+Status OccupancyGridOptions::validate() const {
+  if (Status s = grid.validate(); !s) return s;
+  if (Status s = params.validate(); !s) return s;
+  if (grid.num_levels > 1 && (params.free_below != kUnknown || params.occupied_above != kUnknown)) {
+    return Status::invalid(
+        "occupancy params: a multiresolution grid needs the state thresholds at 128 (eq. 3.6 keeps states only "
+        "there)");
+  }
+  return Status::ok();
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Construction
+
+Result<OccupancyGrid> OccupancyGrid::create(const OccupancyGridOptions& options) {
+  if (Status s = options.validate(); !s) return s;
+  Result<grid::Geometry> geometry = grid::Geometry::create(options.grid);
+  if (!geometry) return geometry.status();
+  return OccupancyGrid(options, geometry.value());
+}
+
+OccupancyGrid::OccupancyGrid(const OccupancyGridOptions& options, const grid::Geometry& geometry)
+    : options_(options),
+      geometry_(geometry),
+      cells_(geometry.totalCells(), kUnknown),
+      flags_(geometry.totalCells(), 0) {
+  // Initial state: active cells unknown, occluded cells 0.
+  for (int l = 1; l < geometry_.numLevels(); ++l) {
+    grid::forEachCell(coveredBox(geometry_.offset(l - 1), geometry_.dims()),
+                      [&](const Index3& v) { cells_[geometry_.levelIndex(l, v)] = kOccludedValue; });
+  }
+  touched_.reserve(1 << 16);
+}
+
+std::size_t OccupancyGrid::allocatedBytes() const {
+  return cells_.capacity() + flags_.capacity() + touched_.capacity() * sizeof(std::uint32_t) +
+         end_keys_.capacity() * sizeof(std::uint64_t);
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Scrolling (Algorithm 1 with the rescue of INTERPRETATION.md)
+
+Result<ScrollReport> OccupancyGrid::scrollTo(const Point3& robot_position_m) {
+  if (!robot_position_m.allFinite()) return Status::invalid("scroll: robot position is not finite");
+  const Point3 cells = robot_position_m * geometry_.finestCellInv();
+  if (cells.cwiseAbs().maxCoeff() > kMaxAbsFineCells) {
+    std::ostringstream why;
+    why << "scroll: robot position (" << robot_position_m.transpose() << ") m is beyond the representable range of "
+        << kMaxAbsFineCells * geometry_.finestCellM() << " m";
+    return Status::invalid(why.str());
+  }
+  return scrollToCentre(grid::fineCellOf(robot_position_m, geometry_.finestCellInv()));
+}
+
+Result<ScrollReport> OccupancyGrid::scrollToOffsets(const grid::LevelOffsets& offsets) {
+  const Index3 c0 = offsets[0] + geometry_.dims() / 2;
+  const grid::LevelOffsets expected = geometry_.offsetsFor(c0);
+  for (int l = 0; l < geometry_.numLevels(); ++l) {
+    if (offsets[l] != expected[l]) {
+      return Status::invalid("scroll: offsets of level " + std::to_string(l) + " " + describe(offsets[l]) +
+                             " are not centred with level 0 (expected " + describe(expected[l]) + ")");
+    }
+  }
+  return scrollToCentre(c0);
+}
+
+void OccupancyGrid::maxInto(int level, const Index3& cell, std::uint8_t v, ScrollReport* report) {
+  std::uint8_t& dst = cells_[geometry_.levelIndex(level, cell)];
+  if (v <= dst) return;
+  const CellState before = params().state(dst);
+  dst = v;
+  if (params().state(v) != before) {
+    report->state_changes.push_back({static_cast<std::int8_t>(level), cell, v});
+  }
+}
+
+ScrollReport OccupancyGrid::scrollToCentre(const Index3& c0) {
+  ScrollReport report;
+  report.old_centre = geometry_.centreCell();
+  report.new_centre = c0;
+  report.old_offsets = geometry_.offsets();
+  report.new_offsets = geometry_.offsetsFor(c0);
+  if (!report.moved()) return report;
+
+  const grid::LevelOffsets& old_o = report.old_offsets;
+  const grid::LevelOffsets& new_o = report.new_offsets;
+  const Index3& d = geometry_.dims();
+  const int top = geometry_.coarsestLevel();
+  // Indexing goes through levelIndex only (offset independent), inside tests through these boxes.
+  auto newWindow = [&](int l) { return windowBox(new_o[l], d); };
+
+  // Coarsest level: its leaving cells leave the map; entering cells start unknown.
+  grid::forEachCellInDifference(newWindow(top), windowBox(old_o[top], d), [&](const Index3& v) {
+    cells_[geometry_.levelIndex(top, v)] = kUnknown;
+  });
+
+  for (int l = top - 1; l >= 0; --l) {
+    const Box old_window = windowBox(old_o[l], d);
+    const Box new_window = newWindow(l);
+    // Fine-to-coarse (eq. 3.7) for the cells leaving level l. Coarser levels already hold their new offsets.
+    grid::forEachCellInDifference(old_window, new_window, [&](const Index3& v) {
+      const std::uint8_t value = cells_[geometry_.levelIndex(l, v)];
+      if (value == kOccludedValue) return;  // max with 0 changes nothing
+      const Index3 parent = grid::parentOf(v);
+      if (newWindow(l + 1).contains(parent)) {
+        maxInto(l + 1, parent, value, &report);
+        return;
+      }
+      // The parent left its level in this scroll (a move larger than the margin of level l inside l+1).
+      int k = l + 2;
+      while (k <= top && !newWindow(k).contains(grid::parentOf(v, k - l))) ++k;
+      if (k > top) {
+        ++report.discarded;
+      } else if (options_.scroll_policy == ScrollPolicy::kRescue) {
+        maxInto(k, grid::parentOf(v, k - l), value, &report);
+        ++report.rescued;
+      } else if (params().state(value) == CellState::kOccupied) {
+        ++report.lost_obstacles;
+      }
+    });
+    // Coarse-to-fine (eq. 3.6) for the cells entering level l. Their parents are inside level l+1 (nesting)
+    // and active before the clearing below, because a child of theirs was outside the old window l.
+    grid::forEachCellInDifference(new_window, old_window, [&](const Index3& v) {
+      cells_[geometry_.levelIndex(l, v)] = coarseToFine(cells_[geometry_.levelIndex(l + 1, grid::parentOf(v))]);
+    });
+  }
+
+  // Coarse cells that the new finer window covers entirely, and the old one did not, are cleared to 0.
+  for (int l = 1; l <= top; ++l) {
+    grid::forEachCellInDifference(coveredBox(new_o[l - 1], d), coveredBox(old_o[l - 1], d), [&](const Index3& v) {
+      cells_[geometry_.levelIndex(l, v)] = kOccludedValue;
+    });
+  }
+  // A state change recorded on a cell that is now occluded is not a change of the map.
+  std::erase_if(report.state_changes, [&](const CellChange& c) {
+    return c.level > 0 && coveredBox(new_o[c.level - 1], d).contains(c.cell);
+  });
+
+  geometry_.setCentre(c0);
+  return report;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Sensor updates
+
+void OccupancyGrid::markMiss(int level, const Index3& cell) {
+  const std::size_t i = geometry_.levelIndex(level, cell);
+  if (flags_[i] == 0) {
+    flags_[i] = kMissFlag;
+    touched_.push_back(static_cast<std::uint32_t>(i));
+  }
+}
+
+void OccupancyGrid::markHit(int level, const Index3& cell) {
+  const std::size_t i = geometry_.levelIndex(level, cell);
+  if (flags_[i] == 0) touched_.push_back(static_cast<std::uint32_t>(i));
+  flags_[i] = kHitFlag;
+}
+
+void OccupancyGrid::castOne(const Point3& origin_m, const Point3& end_m, UpdateReport* report) {
+  int end_level = -1;
+  Index3 end_cell;
+  const bool end_inside = castRay(
+      geometry_, options_.caster, origin_m, end_m, [this](int level, const Index3& cell) { markMiss(level, cell); },
+      &end_level, &end_cell);
+  if (end_inside) markHit(end_level, end_cell);
+  ++report->rays;
+}
+
+void OccupancyGrid::applyMarks(UpdateReport* report) {
+  const std::size_t n = geometry_.cellsPerLevel();
+  const Index3& mask = Index3(geometry_.dims().array() - 1);
+  const int shift_z = std::countr_zero(static_cast<unsigned>(geometry_.dims().z()));
+  const int shift_y = std::countr_zero(static_cast<unsigned>(geometry_.dims().y()));
+  for (const std::uint32_t i : touched_) {
+    std::uint8_t& v = cells_[i];
+    const std::uint8_t before = v;
+    v = flags_[i] == kHitFlag ? params().applyHit(v) : params().applyMiss(v);
+    flags_[i] = 0;
+    if (params().state(v) != params().state(before)) {
+      // Invert the circular index: the world cell is o + ((wrapped - o) & (d - 1)) per axis.
+      const int level = static_cast<int>(i / n);
+      const std::size_t w = i % n;
+      const Index3 wrapped(static_cast<int>(w >> (shift_y + shift_z)), static_cast<int>((w >> shift_z) & mask.y()),
+                           static_cast<int>(w & mask.z()));
+      const Index3& o = geometry_.offset(level);
+      const Index3 cell(o.x() + ((wrapped.x() - o.x()) & mask.x()), o.y() + ((wrapped.y() - o.y()) & mask.y()),
+                        o.z() + ((wrapped.z() - o.z()) & mask.z()));
+      report->flipped.push_back({static_cast<std::int8_t>(level), cell, v});
+    }
+  }
+  report->cells_updated = static_cast<int>(touched_.size());
+  touched_.clear();
+}
+
+Result<UpdateReport> OccupancyGrid::integrateDisparity(const DisparityFrame& frame) {
+  if (Status s = frame.validate(); !s) return s;
+  const Point3 origin = frame.world_T_camera.translation();
+  if (!geometry_.isInside(0, geometry_.cellOf(0, origin))) {
+    return Status::invalid("disparity update: the camera at (" + describe(geometry_.cellOf(0, origin)) +
+                           " fine cells) is outside the finest level; scroll the grid to the robot first");
+  }
+  const StereoCameraModel& cam = frame.camera;
+  const int w = cam.width_px;
+  const Eigen::Matrix3d r = frame.world_T_camera.linear();
+  const double inv_f = 1.0 / cam.focal_px;
+  const double fb = cam.focal_px * cam.baseline_m;
+  // Rays to the same finest end cell inside the grid are identical for the finest Bresenham (it depends on
+  // integer end cells only): skip one when its left or upper neighbour pixel ended in the same cell.
+  const bool skip_duplicates = options_.caster == RayCaster::kFinestBresenham;
+  constexpr std::uint64_t kNoKey = ~0ULL;
+  end_keys_.assign(static_cast<std::size_t>(w), kNoKey);
+  const Index3 outer_lo = geometry_.fineLo(geometry_.coarsestLevel());
+  const Index3 outer_hi = geometry_.fineHi(geometry_.coarsestLevel());
+
+  UpdateReport report;
+  for (int v = 0; v < cam.height_px; ++v) {
+    std::uint64_t left_key = kNoKey;
+    for (int u = 0; u < w; ++u) {
+      const float disparity = frame.disparity_px[static_cast<std::size_t>(v) * w + u];
+      std::uint64_t key = kNoKey;
+      if (!cam.isValidDisparity(disparity)) {
+        ++report.skipped;
+      } else {
+        const double z = fb / disparity;
+        const Point3 ray_camera((u - cam.cx_px) * z * inv_f, (v - cam.cy_px) * z * inv_f, z);
+        const Point3 end = origin + r * ray_camera;
+        const Index3 c = grid::fineCellOf(end, geometry_.finestCellInv());
+        if (skip_duplicates && (c.array() >= outer_lo.array()).all() && (c.array() < outer_hi.array()).all()) {
+          key = (static_cast<std::uint64_t>(c.x() - outer_lo.x()) << 42) |
+                (static_cast<std::uint64_t>(c.y() - outer_lo.y()) << 21) |
+                static_cast<std::uint64_t>(c.z() - outer_lo.z());
+        }
+        if (key == kNoKey || (key != left_key && key != end_keys_[u])) castOne(origin, end, &report);
+      }
+      left_key = key;
+      end_keys_[u] = key;
+    }
+  }
+  applyMarks(&report);
+  return report;
+}
+
+Result<UpdateReport> OccupancyGrid::integratePoints(const Point3& sensor_origin_m, std::span<const Point3> points_m) {
+  if (!sensor_origin_m.allFinite()) return Status::invalid("point update: sensor origin is not finite");
+  if (!geometry_.isInside(0, geometry_.cellOf(0, sensor_origin_m))) {
+    return Status::invalid("point update: the sensor is outside the finest level; scroll the grid first");
+  }
+  UpdateReport report;
+  for (const Point3& p : points_m) {
+    if (!p.allFinite()) {
+      ++report.skipped;
+      continue;
+    }
+    castOne(sensor_origin_m, p, &report);
+  }
+  applyMarks(&report);
+  return report;
+}
+
+// ---------------------------------------------------------------------------------------------------
+// Cell access and state
+
+int OccupancyGrid::ownerOf(const Index3& v0, Index3* owner_cell) const {
+  const int level = geometry_.ownerLevel(v0);
+  if (level >= 0 && owner_cell != nullptr) *owner_cell = grid::parentOf(v0, level);
+  return level;
+}
+
+std::uint8_t OccupancyGrid::valueAt(const Point3& p_m) const {
+  if (!p_m.allFinite() || (p_m * geometry_.finestCellInv()).cwiseAbs().maxCoeff() > kMaxAbsFineCells) {
+    return kUnknown;
+  }
+  Index3 owner;
+  const int level = ownerOf(grid::fineCellOf(p_m, geometry_.finestCellInv()), &owner);
+  return level < 0 ? kUnknown : value(level, owner);
+}
+
+Status OccupancyGrid::setValue(int level, const Index3& cell, std::uint8_t value) {
+  if (level < 0 || level >= geometry_.numLevels()) {
+    return Status::invalid("setValue: level " + std::to_string(level) + " out of range");
+  }
+  if (!geometry_.isActive(level, cell)) {
+    return Status::invalid("setValue: cell " + describe(cell) + " is not active at level " + std::to_string(level));
+  }
+  cells_[geometry_.levelIndex(level, cell)] = value;
+  return Status::ok();
+}
+
+GridState OccupancyGrid::exportState() const {
+  GridState s;
+  s.config = geometry_.config();
+  s.offsets = geometry_.offsets();
+  s.cells.resize(geometry_.totalCells());
+  const Index3& d = geometry_.dims();
+  std::size_t k = 0;
+  for (int l = 0; l < geometry_.numLevels(); ++l) {
+    const Index3& o = geometry_.offset(l);
+    for (int gx = 0; gx < d.x(); ++gx)
+      for (int gy = 0; gy < d.y(); ++gy)
+        for (int gz = 0; gz < d.z(); ++gz) s.cells[k++] = value(l, Index3(o.x() + gx, o.y() + gy, o.z() + gz));
+  }
+  return s;
+}
+
+Status OccupancyGrid::importState(const GridState& s) {
+  const grid::GridConfig& mine = geometry_.config();
+  if (s.config.num_levels != mine.num_levels || s.config.dims_cells != mine.dims_cells ||
+      s.config.finest_cell_m != mine.finest_cell_m) {
+    return Status::invalid("importState: the state's grid configuration differs from this grid's");
+  }
+  if (s.cells.size() != geometry_.totalCells()) {
+    return Status::invalid("importState: " + std::to_string(s.cells.size()) + " cells, expected " +
+                           std::to_string(geometry_.totalCells()));
+  }
+  const Index3 c0 = s.offsets[0] + geometry_.dims() / 2;
+  const grid::LevelOffsets expected = geometry_.offsetsFor(c0);
+  for (int l = 0; l < geometry_.numLevels(); ++l) {
+    if (s.offsets[l] != expected[l]) {
+      return Status::invalid("importState: offsets of level " + std::to_string(l) + " are not centred with level 0");
+    }
+  }
+  if (c0.cast<double>().cwiseAbs().maxCoeff() > kMaxAbsFineCells) {
+    return Status::invalid("importState: offsets beyond the representable range");
+  }
+  geometry_.setCentre(c0);
+  const Index3& d = geometry_.dims();
+  std::size_t k = 0;
+  for (int l = 0; l < geometry_.numLevels(); ++l) {
+    const Index3& o = geometry_.offset(l);
+    for (int gx = 0; gx < d.x(); ++gx)
+      for (int gy = 0; gy < d.y(); ++gy)
+        for (int gz = 0; gz < d.z(); ++gz)
+          cells_[geometry_.levelIndex(l, Index3(o.x() + gx, o.y() + gy, o.z() + gz))] = s.cells[k++];
+  }
+  return Status::ok();
+}
+
+}  // namespace scrollgrid::occupancy

@@ -1,0 +1,1 @@
+scrollgrid_module(sim SOURCES src/forest.cc src/camera.cc src/scenario.cc DEPS scrollgrid::occupancy)

@@ -1,0 +1,25 @@
+#pragma once
+// Camera poses and ideal disparity images rendered by ray casting the true forest geometry.
+
+#include <Eigen/Geometry>
+#include <vector>
+
+#include "scrollgrid/occupancy/camera.h"
+#include "scrollgrid/sim/forest.h"
+
+namespace scrollgrid::sim {
+
+// world_T_camera of an optical-frame camera (z forward, x right, y down) on a body at body_position_m with
+// yaw body_yaw_rad, mounted forward_offset_m ahead of the body and pitched down pitch_down_rad.
+Eigen::Isometry3d cameraPose(const Point3& body_position_m, double body_yaw_rad, double pitch_down_rad = 0.1,
+                             double forward_offset_m = 0.1);
+
+// Disparity f * B / depth per pixel of `camera`; NaN where nothing lies within max_range_m (sky).
+std::vector<float> renderIdealDisparity(const Forest& forest, const occupancy::StereoCameraModel& camera,
+                                        const Eigen::Isometry3d& world_T_camera, double max_range_m);
+
+// The 160x120 disparity camera of the thesis: the VI-Sensor (80 deg horizontal FOV, baseline 0.11 m)
+// downsampled from 752x480, so f = 448.1 / 4.7 px.
+occupancy::StereoCameraModel thesisDisparityCamera();
+
+}  // namespace scrollgrid::sim

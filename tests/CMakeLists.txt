@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+
+# Shared test helpers: fixed seeds, scene generators, naive reference implementations.
+file(GLOB SUPPORT_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/support/*.cc)
+add_library(scrollgrid_test_support STATIC ${SUPPORT_SOURCES})
+target_include_directories(scrollgrid_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scrollgrid_test_support PUBLIC scrollgrid_core GTest::gtest PRIVATE scrollgrid_options)
+
+# One test binary per module of common/: tests/common/<module>/*_test.cc -> build/bin/test_<module>.
+file(GLOB TEST_MODULES RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/common ${CMAKE_CURRENT_SOURCE_DIR}/common/*)
+foreach(module ${TEST_MODULES})
+  file(GLOB_RECURSE sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/${module}/*_test.cc)
+  if(sources)
+    add_executable(test_${module} ${sources})
+    target_link_libraries(test_${module} PRIVATE scrollgrid_test_support GTest::gtest_main scrollgrid_options)
+    add_test(NAME ${module} COMMAND test_${module})
+  endif()
+endforeach()
+
+if(SCROLLGRID_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()

@@ -1,0 +1,241 @@
+#include "scrollgrid/occupancy/occupancy_grid.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <map>
+#include <vector>
+
+#include "scrollgrid/grid/box.h"
+#include "support/random.h"
+
+namespace scrollgrid::occupancy {
+namespace {
+
+OccupancyGrid makeGrid(Index3 dims = {16, 16, 8}, int levels = 3, double r0 = 0.25) {
+  return OccupancyGrid::create(OccupancyGridOptions::multires(dims, levels, r0)).value();
+}
+
+// Camera at the origin looking along +x (optical z = world x, optical x = -world y, optical y = -world z).
+Eigen::Isometry3d lookAlongX(const Point3& at) {
+  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
+  t.linear().col(0) = Eigen::Vector3d(0, -1, 0);
+  t.linear().col(1) = Eigen::Vector3d(0, 0, -1);
+  t.linear().col(2) = Eigen::Vector3d(1, 0, 0);
+  t.translation() = at;
+  return t;
+}
+
+StereoCameraModel smallCamera() {
+  StereoCameraModel c;
+  c.width_px = 8;
+  c.height_px = 6;
+  c.focal_px = 8.0;
+  c.baseline_m = 0.1;
+  c.cx_px = 3.5;
+  c.cy_px = 2.5;
+  c.min_disparity_px = 0.01;
+  c.max_disparity_px = 100.0;
+  return c;
+}
+
+TEST(OccupancyGridTest, StartsUnknownWithOccludedCellsZero) {
+  const OccupancyGrid g = makeGrid();
+  const grid::Geometry& geo = g.geometry();
+  for (int l = 0; l < geo.numLevels(); ++l) {
+    grid::forEachCell(grid::windowBox(geo.offset(l), geo.dims()), [&](const Index3& v) {
+      ASSERT_EQ(g.value(l, v), geo.isActive(l, v) ? kUnknown : kOccludedValue) << "level " << l;
+    });
+  }
+}
+
+TEST(OccupancyGridTest, EachCellIsUpdatedOncePerImageAndAHitWins) {
+  OccupancyGrid g = makeGrid();
+  const Point3 origin(0.1, 0.1, 0.1);
+  // Many rays end in the same cell, and others pass through it: one hit per image.
+  const Point3 end(1.1, 0.1, 0.1);
+  std::vector<Point3> points(10, end);
+  points.push_back(Point3(2.6, 0.1, 0.1));  // passes through end's cell
+  const UpdateReport r = g.integratePoints(origin, points).value();
+  Index3 owner;
+  const int level = g.ownerOf(grid::fineCellOf(end, g.geometry().finestCellInv()), &owner);
+  EXPECT_EQ(g.value(level, owner), kUnknown + g.params().hit_steps);
+  // The origin cell was missed by every ray, once.
+  const Index3 o = g.geometry().cellOf(0, origin);
+  EXPECT_EQ(g.value(0, o), kUnknown - g.params().miss_steps);
+  EXPECT_EQ(r.rays, 11);
+  // A second image updates again, once.
+  (void)g.integratePoints(origin, points).value();
+  EXPECT_EQ(g.value(level, owner), kUnknown + 2 * g.params().hit_steps);
+  EXPECT_EQ(g.value(0, o), kUnknown - 2 * g.params().miss_steps);
+}
+
+TEST(OccupancyGridTest, ValuesStayWithinTheClamps) {
+  OccupancyGrid g = makeGrid();
+  const Point3 origin(0.1, 0.1, 0.1), end(1.1, 0.1, 0.1);
+  for (int i = 0; i < 50; ++i) (void)g.integratePoints(origin, std::vector<Point3>{end}).value();
+  EXPECT_EQ(g.valueAt(end), g.params().clamp_max);
+  EXPECT_EQ(g.valueAt(origin), g.params().clamp_min);
+}
+
+TEST(OccupancyGridTest, FlippedListsExactlyTheCellsWhoseStateChanged) {
+  auto rng = test::seededRng(11);
+  std::uniform_real_distribution<double> coord(-9.0, 9.0);
+  OccupancyGrid g = makeGrid();
+  const Point3 origin(0.05, -0.1, 0.2);
+  for (int image = 0; image < 20; ++image) {
+    const GridState before = g.exportState();
+    std::vector<Point3> points;
+    for (int i = 0; i < 200; ++i) points.emplace_back(coord(rng), coord(rng), coord(rng) * 0.4);
+    const UpdateReport r = g.integratePoints(origin, points).value();
+    const GridState after = g.exportState();
+    std::map<std::tuple<int, int, int, int>, std::uint8_t> reported;
+    for (const CellChange& c : r.flipped) reported[{c.level, c.cell.x(), c.cell.y(), c.cell.z()}] = c.value;
+    const grid::Geometry& geo = g.geometry();
+    std::size_t k = 0, changed = 0;
+    for (int l = 0; l < geo.numLevels(); ++l) {
+      grid::forEachCell(grid::Box{Index3::Zero(), geo.dims()}, [&](const Index3& gi) {
+        const Index3 v = geo.cellAtGrid(l, gi);
+        const bool flipped = g.params().state(before.cells[k]) != g.params().state(after.cells[k]);
+        const auto it = reported.find({l, v.x(), v.y(), v.z()});
+        ASSERT_EQ(flipped, it != reported.end()) << "image " << image << " level " << l << " cell " << v.transpose();
+        if (flipped) {
+          ASSERT_EQ(it->second, after.cells[k]);
+          ++changed;
+        }
+        ++k;
+      });
+    }
+    EXPECT_EQ(changed, r.flipped.size());
+  }
+}
+
+TEST(OccupancyGridTest, UpdatesOnlyTouchActiveCells) {
+  auto rng = test::seededRng(12);
+  std::uniform_real_distribution<double> coord(-12.0, 12.0);
+  OccupancyGrid g = makeGrid({8, 8, 8}, 4, 0.3);
+  (void)g.scrollTo(Point3(1.0, -2.0, 0.5)).value();
+  std::vector<Point3> points;
+  for (int i = 0; i < 2000; ++i) points.emplace_back(coord(rng), coord(rng), coord(rng));
+  (void)g.integratePoints(Point3(1.0, -2.0, 0.5), points).value();
+  const grid::Geometry& geo = g.geometry();
+  for (int l = 1; l < geo.numLevels(); ++l) {
+    grid::forEachCell(grid::coveredBox(geo.offset(l - 1), geo.dims()),
+                      [&](const Index3& v) { ASSERT_EQ(g.value(l, v), kOccludedValue) << "level " << l; });
+  }
+}
+
+TEST(OccupancyGridTest, DisparityImageEqualsItsPointCloud) {
+  OccupancyGrid a = makeGrid(), b = makeGrid();
+  const StereoCameraModel cam = smallCamera();
+  std::vector<float> disparity(static_cast<std::size_t>(cam.width_px * cam.height_px));
+  auto rng = test::seededRng(13);
+  std::uniform_real_distribution<float> d(0.02f, 2.0f);
+  for (float& x : disparity) x = d(rng);
+  disparity[3] = std::numeric_limits<float>::quiet_NaN();
+  disparity[5] = 0.0f;
+  disparity[7] = 1000.0f;  // beyond max_disparity_px
+  const Eigen::Isometry3d pose = lookAlongX(Point3(0.1, 0.2, 0.3));
+  const UpdateReport ra = a.integrateDisparity({disparity, cam, pose}).value();
+  EXPECT_EQ(ra.skipped, 3);
+  std::vector<Point3> points;
+  for (int v = 0; v < cam.height_px; ++v) {
+    for (int u = 0; u < cam.width_px; ++u) {
+      const float x = disparity[static_cast<std::size_t>(v * cam.width_px + u)];
+      if (!cam.isValidDisparity(x)) continue;
+      const double z = cam.depthM(x);
+      points.push_back(pose * Point3((u - cam.cx_px) * z / cam.focal_px, (v - cam.cy_px) * z / cam.focal_px, z));
+    }
+  }
+  (void)b.integratePoints(pose.translation(), points).value();
+  EXPECT_EQ(a.exportState().cells, b.exportState().cells);
+}
+
+TEST(OccupancyGridTest, BadInputIsRejectedAndLeavesTheGridUnchanged) {
+  OccupancyGrid g = makeGrid();
+  const GridState before = g.exportState();
+  const StereoCameraModel cam = smallCamera();
+  std::vector<float> disparity(static_cast<std::size_t>(cam.width_px * cam.height_px), 1.0f);
+  const Eigen::Isometry3d pose = lookAlongX(Point3(0.1, 0.2, 0.3));
+
+  std::vector<float> wrong_size(disparity.begin(), disparity.end() - 1);
+  EXPECT_FALSE(g.integrateDisparity({wrong_size, cam, pose}).isOk());
+  Eigen::Isometry3d nan_pose = pose;
+  nan_pose.translation().x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(g.integrateDisparity({disparity, cam, nan_pose}).isOk());
+  Eigen::Isometry3d inf_pose = pose;
+  inf_pose.linear()(0, 0) = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(g.integrateDisparity({disparity, cam, inf_pose}).isOk());
+  Eigen::Isometry3d skewed = pose;
+  skewed.linear() *= 2.0;
+  EXPECT_FALSE(g.integrateDisparity({disparity, cam, skewed}).isOk());
+  for (auto breakIt : std::vector<void (*)(StereoCameraModel&)>{
+           [](StereoCameraModel& c) { c.focal_px = 0; }, [](StereoCameraModel& c) { c.baseline_m = -1; },
+           [](StereoCameraModel& c) { c.cx_px = std::nan(""); }, [](StereoCameraModel& c) { c.cy_px = -3; },
+           [](StereoCameraModel& c) { c.min_disparity_px = 5, c.max_disparity_px = 4; },
+           [](StereoCameraModel& c) { c.width_px = 0; }}) {
+    StereoCameraModel bad = cam;
+    breakIt(bad);
+    const Result<UpdateReport> r = g.integrateDisparity({disparity, bad, pose});
+    EXPECT_FALSE(r.isOk());
+    EXPECT_FALSE(r.status().message().empty());
+  }
+  // A camera outside the finest level: the grid was not scrolled to it.
+  EXPECT_FALSE(g.integrateDisparity({disparity, cam, lookAlongX(Point3(30, 0, 0))}).isOk());
+  EXPECT_FALSE(g.integratePoints(Point3(std::nan(""), 0, 0), std::vector<Point3>{Point3(1, 1, 1)}).isOk());
+  EXPECT_FALSE(g.scrollTo(Point3(0, std::numeric_limits<double>::infinity(), 0)).isOk());
+  EXPECT_FALSE(g.scrollTo(Point3(1e12, 0, 0)).isOk());
+  EXPECT_FALSE(g.setValue(3, Index3::Zero(), 200).isOk());
+  EXPECT_FALSE(g.setValue(1, Index3::Zero(), 200).isOk());  // occluded by level 0
+  EXPECT_EQ(g.exportState().cells, before.cells);
+  EXPECT_EQ(g.geometry().centreCell(), Index3::Zero());
+}
+
+TEST(OccupancyGridTest, NonFinitePointsAreSkippedAndCounted) {
+  OccupancyGrid g = makeGrid();
+  const std::vector<Point3> points{Point3(1, 0, 0), Point3(std::nan(""), 0, 0),
+                                   Point3(0, std::numeric_limits<double>::infinity(), 0)};
+  const UpdateReport r = g.integratePoints(Point3(0.1, 0.1, 0.1), points).value();
+  EXPECT_EQ(r.rays, 1);
+  EXPECT_EQ(r.skipped, 2);
+}
+
+TEST(OccupancyGridTest, PointsBeyondTheGridGiveFreeRaysOnly) {
+  OccupancyGrid g = makeGrid({8, 8, 8}, 2, 0.5);
+  const Point3 origin(0.1, 0.1, 0.1);
+  const UpdateReport r = g.integratePoints(origin, std::vector<Point3>{Point3(100.0, 0.1, 0.1)}).value();
+  EXPECT_GT(r.cells_updated, 0);
+  const grid::Geometry& geo = g.geometry();
+  for (int l = 0; l < geo.numLevels(); ++l) {
+    grid::forEachCell(grid::windowBox(geo.offset(l), geo.dims()),
+                      [&](const Index3& v) { ASSERT_NE(g.state(l, v), CellState::kOccupied); });
+  }
+  // The last cell before the outer boundary along the ray is free.
+  EXPECT_EQ(g.params().state(g.valueAt(Point3(geo.outerHiM().x() - 0.01, 0.1, 0.1))), CellState::kFree);
+}
+
+TEST(OccupancyGridTest, UniformBaselineUsesEwokThresholds) {
+  OccupancyGrid g = OccupancyGrid::create(OccupancyGridOptions::uniformBaseline(16, 0.15)).value();
+  EXPECT_EQ(g.geometry().numLevels(), 1);
+  const Point3 origin(0.01, 0.01, 0.01), end(0.9, 0.01, 0.01);
+  (void)g.integratePoints(origin, std::vector<Point3>{end}).value();
+  // One hit is log-odds 0.85, not > 0.85: still unknown in ewok's classification.
+  EXPECT_EQ(g.params().state(g.valueAt(end)), CellState::kUnknown);
+  (void)g.integratePoints(origin, std::vector<Point3>{end}).value();
+  EXPECT_EQ(g.params().state(g.valueAt(end)), CellState::kOccupied);
+  // One miss is -0.4, not < -0.4; two misses are free.
+  EXPECT_EQ(g.params().state(g.valueAt(Point3(0.3, 0.01, 0.01))), CellState::kFree);
+}
+
+TEST(OccupancyGridTest, MultiresolutionRejectsThresholdsAwayFrom128) {
+  OccupancyGridOptions o = OccupancyGridOptions::multires({16, 16, 8}, 3, 0.15);
+  o.params = OccupancyParams::ewokBaseline();
+  EXPECT_FALSE(OccupancyGrid::create(o).isOk());
+  o.params = OccupancyParams::multires();
+  o.params.clamp_min = 130;
+  EXPECT_FALSE(OccupancyGrid::create(o).isOk());
+}
+
+}  // namespace
+}  // namespace scrollgrid::occupancy

@@ -1,0 +1,16 @@
+// build/bin/scrollgrid: the user-facing command line of ScrollGrid.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+#include "commands.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"ScrollGrid: multiresolution scrolling occupancy grid and distance transform for MAV flight"};
+  app.require_subcommand(1);
+  std::function<int()> run;
+  scrollgrid::tools::addMemoryCommand(app, &run);
+  scrollgrid::tools::addDemoCommand(app, &run);
+  CLI11_PARSE(app, argc, argv);
+  return run ? run() : 1;
+}

@@ -194,14 +194,6 @@ ScrollReport OccupancyGrid::scrollToCentre(const Index3& c0) {
 // ---------------------------------------------------------------------------------------------------
 // Sensor updates
 
-void OccupancyGrid::markMiss(int level, const Index3& cell) {
-  const std::size_t i = geometry_.levelIndex(level, cell);
-  if (flags_[i] == 0) {
-    flags_[i] = kMissFlag;
-    touched_.push_back(static_cast<std::uint32_t>(i));
-  }
-}
-
 void OccupancyGrid::markHit(int level, const Index3& cell) {
   const std::size_t i = geometry_.levelIndex(level, cell);
   if (flags_[i] == 0) touched_.push_back(static_cast<std::uint32_t>(i));
@@ -211,9 +203,16 @@ void OccupancyGrid::markHit(int level, const Index3& cell) {
 void OccupancyGrid::castOne(const Point3& origin_m, const Point3& end_m, UpdateReport* report) {
   int end_level = -1;
   Index3 end_cell;
-  const bool end_inside = castRay(
-      geometry_, options_.caster, origin_m, end_m, [this](int level, const Index3& cell) { markMiss(level, cell); },
-      &end_level, &end_cell);
+  // The visitor runs once per cell along every ray: keep it inline.
+  std::uint8_t* const flags = flags_.data();
+  const auto markMiss = [this, flags](int level, const Index3& cell) {
+    const std::size_t i = geometry_.levelIndex(level, cell);
+    if (flags[i] == 0) {
+      flags[i] = kMissFlag;
+      touched_.push_back(static_cast<std::uint32_t>(i));
+    }
+  };
+  const bool end_inside = castRay(geometry_, options_.caster, origin_m, end_m, markMiss, &end_level, &end_cell);
   if (end_inside) markHit(end_level, end_cell);
   ++report->rays;
 }

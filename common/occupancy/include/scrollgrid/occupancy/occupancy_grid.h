@@ -65,7 +65,7 @@ struct UpdateReport {
   std::vector<CellChange> flipped;  // cells whose state changed, with their new value
 };
 
-// Full state in the documented layout (docs/STATE.md): per level all cells, occluded ones too, in grid
+// Full state in the documented layout (docs/GRID.md): per level all cells, occluded ones too, in grid
 // order (gx * dy + gy) * dz + gz with g = v - o^l.
 struct GridState {
   grid::GridConfig config;
@@ -121,7 +121,6 @@ class OccupancyGrid {
  private:
   OccupancyGrid(const OccupancyGridOptions& options, const grid::Geometry& geometry);
 
-  void markMiss(int level, const Index3& cell);
   void markHit(int level, const Index3& cell);
   void castOne(const Point3& origin_m, const Point3& end_m, UpdateReport* report);
   void applyMarks(UpdateReport* report);

@@ -48,7 +48,7 @@ NaiveGridModel::NaiveGridModel(const grid::GridConfig& config, occupancy::Scroll
   for (int l = 0; l < num_levels_; ++l) {
     LevelCells& cells = levels_[static_cast<std::size_t>(l)];
     forEachWindowCell(offset(l), [&](const Index3& v) {
-      cells[keyOf(v)] = isFullyCovered(l, v) ? std::uint8_t{0} : kUnknownValue;
+      cells.emplace_hint(cells.end(), keyOf(v), isFullyCovered(l, v) ? std::uint8_t{0} : kUnknownValue);
     });
   }
 }
@@ -129,7 +129,8 @@ ModelScrollCounts NaiveGridModel::scrollToCentre(const Index3& c0) {
     LevelCells next;
     forEachWindowCell(new_offsets[static_cast<std::size_t>(top)], [&](const Index3& v) {
       const auto it = old_cells.find(keyOf(v));
-      next[keyOf(v)] = it != old_cells.end() ? it->second : kUnknownValue;
+      // Window cells come in increasing key order: append at the end.
+      next.emplace_hint(next.end(), keyOf(v), it != old_cells.end() ? it->second : kUnknownValue);
     });
     levels_[static_cast<std::size_t>(top)] = std::move(next);
   }
@@ -173,7 +174,9 @@ ModelScrollCounts NaiveGridModel::scrollToCentre(const Index3& c0) {
     LevelCells next;
     forEachWindowCell(new_offsets[static_cast<std::size_t>(l)], [&](const Index3& v) {
       const auto it = old_cells.find(keyOf(v));
-      next[keyOf(v)] = it != old_cells.end() ? it->second : naiveCoarseToFine(coarser.at(keyOf(naiveAncestor(v, 1))));
+      const std::uint8_t value =
+          it != old_cells.end() ? it->second : naiveCoarseToFine(coarser.at(keyOf(naiveAncestor(v, 1))));
+      next.emplace_hint(next.end(), keyOf(v), value);
     });
     levels_[static_cast<std::size_t>(l)] = std::move(next);
   }

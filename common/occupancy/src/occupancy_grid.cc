@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "scrollgrid/grid/box.h"
@@ -103,16 +104,29 @@ Result<ScrollReport> OccupancyGrid::scrollTo(const Point3& robot_position_m) {
   return scrollToCentre(grid::fineCellOf(robot_position_m, geometry_.finestCellInv()));
 }
 
-Result<ScrollReport> OccupancyGrid::scrollToOffsets(const grid::LevelOffsets& offsets) {
-  const Index3 c0 = offsets[0] + geometry_.dims() / 2;
+Result<Index3> OccupancyGrid::centreOfOffsets(const grid::LevelOffsets& offsets) const {
+  Index3 c0;
+  for (int a = 0; a < 3; ++a) {
+    const long long c = static_cast<long long>(offsets[0][a]) + geometry_.dims()[a] / 2;  // no int overflow
+    if (std::llabs(c) > static_cast<long long>(kMaxAbsFineCells)) {
+      return Status::invalid("offsets " + describe(offsets[0]) + " are beyond the representable range");
+    }
+    c0[a] = static_cast<int>(c);
+  }
   const grid::LevelOffsets expected = geometry_.offsetsFor(c0);
   for (int l = 0; l < geometry_.numLevels(); ++l) {
     if (offsets[l] != expected[l]) {
-      return Status::invalid("scroll: offsets of level " + std::to_string(l) + " " + describe(offsets[l]) +
+      return Status::invalid("offsets of level " + std::to_string(l) + " " + describe(offsets[l]) +
                              " are not centred with level 0 (expected " + describe(expected[l]) + ")");
     }
   }
-  return scrollToCentre(c0);
+  return c0;
+}
+
+Result<ScrollReport> OccupancyGrid::scrollToOffsets(const grid::LevelOffsets& offsets) {
+  Result<Index3> c0 = centreOfOffsets(offsets);
+  if (!c0) return Status::invalid("scroll: " + c0.status().message());
+  return scrollToCentre(c0.value());
 }
 
 void OccupancyGrid::maxInto(int level, const Index3& cell, std::uint8_t v, ScrollReport* report) {
@@ -126,6 +140,8 @@ void OccupancyGrid::maxInto(int level, const Index3& cell, std::uint8_t v, Scrol
 }
 
 ScrollReport OccupancyGrid::scrollToCentre(const Index3& c0) {
+  SCROLLGRID_CHECK(c0.cast<double>().cwiseAbs().maxCoeff() <= kMaxAbsFineCells,
+                   "scrollToCentre: centre beyond the representable range (use scrollTo to validate input)");
   ScrollReport report;
   report.old_centre = geometry_.centreCell();
   report.new_centre = c0;
@@ -363,17 +379,9 @@ Status OccupancyGrid::importState(const GridState& s) {
     return Status::invalid("importState: " + std::to_string(s.cells.size()) + " cells, expected " +
                            std::to_string(geometry_.totalCells()));
   }
-  const Index3 c0 = s.offsets[0] + geometry_.dims() / 2;
-  const grid::LevelOffsets expected = geometry_.offsetsFor(c0);
-  for (int l = 0; l < geometry_.numLevels(); ++l) {
-    if (s.offsets[l] != expected[l]) {
-      return Status::invalid("importState: offsets of level " + std::to_string(l) + " are not centred with level 0");
-    }
-  }
-  if (c0.cast<double>().cwiseAbs().maxCoeff() > kMaxAbsFineCells) {
-    return Status::invalid("importState: offsets beyond the representable range");
-  }
-  geometry_.setCentre(c0);
+  Result<Index3> c0 = centreOfOffsets(s.offsets);
+  if (!c0) return Status::invalid("importState: " + c0.status().message());
+  geometry_.setCentre(c0.value());
   const Index3& d = geometry_.dims();
   std::size_t k = 0;
   for (int l = 0; l < geometry_.numLevels(); ++l) {

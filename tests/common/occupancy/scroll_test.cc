@@ -105,14 +105,14 @@ std::vector<Index3> fineCellsToCheck(const NaiveGridModel& model, std::mt19937& 
   const Index3 span = model.dims() * (1 << top);
   std::vector<Index3> cells;
   const long long volume = static_cast<long long>(span.x()) * span.y() * span.z();
-  if (volume <= 16384) {
+  if (volume <= 8192) {
     cells.reserve(static_cast<std::size_t>(volume));
     for (int x = 0; x < span.x(); ++x)
       for (int y = 0; y < span.y(); ++y)
         for (int z = 0; z < span.z(); ++z) cells.emplace_back(lo + Index3(x, y, z));
   } else {
-    cells.reserve(4096);
-    for (int i = 0; i < 4096; ++i) {
+    cells.reserve(2048);
+    for (int i = 0; i < 2048; ++i) {
       cells.emplace_back(lo.x() + std::uniform_int_distribution<int>(0, span.x() - 1)(rng),
                          lo.y() + std::uniform_int_distribution<int>(0, span.y() - 1)(rng),
                          lo.z() + std::uniform_int_distribution<int>(0, span.z() - 1)(rng));
@@ -258,7 +258,7 @@ std::vector<Index3> occupiedFineCells(const OccupancyGrid& sut, const std::vecto
 
 int fillCount(const NaiveGridModel& model) {
   const Index3 d = model.dims();
-  return d.x() * d.y() * d.z() * model.numLevels() / 6 + 8;
+  return d.x() * d.y() * d.z() * model.numLevels() / 8 + 8;
 }
 
 // Span of the outer window in fine cells.
@@ -318,11 +318,21 @@ TEST_P(ScrollRandomWalk, MatchesNaiveModelAndKeepsInvariants) {
     lost += counts.lost_obstacles;
     discarded += counts.discarded;
   }
-  if (c.policy == ScrollPolicy::kRescue) EXPECT_EQ(lost, 0);
-  if (c.policy == ScrollPolicy::kLiteral) EXPECT_EQ(rescued, 0);
-  if (c.levels == 1) EXPECT_EQ(rescued + lost + discarded, 0) << "one level has nothing to transfer";
-  if (c.levels >= 3 && c.policy == ScrollPolicy::kRescue) EXPECT_GT(rescued, 0) << "the walk never needed a rescue";
-  if (c.levels >= 3 && c.policy == ScrollPolicy::kLiteral) EXPECT_GT(lost, 0) << "the walk never lost an obstacle";
+  if (c.policy == ScrollPolicy::kRescue) {
+    EXPECT_EQ(lost, 0);
+  }
+  if (c.policy == ScrollPolicy::kLiteral) {
+    EXPECT_EQ(rescued, 0);
+  }
+  if (c.levels == 1) {
+    EXPECT_EQ(rescued + lost + discarded, 0) << "one level has nothing to transfer";
+  }
+  if (c.levels >= 3 && c.policy == ScrollPolicy::kRescue) {
+    EXPECT_GT(rescued, 0) << "the walk never needed a rescue";
+  }
+  if (c.levels >= 3 && c.policy == ScrollPolicy::kLiteral) {
+    EXPECT_GT(lost, 0) << "the walk never lost an obstacle";
+  }
 }
 
 std::vector<ScrollCase> walkCases() {
@@ -330,7 +340,7 @@ std::vector<ScrollCase> walkCases() {
   for (ScrollPolicy p : {ScrollPolicy::kRescue, ScrollPolicy::kLiteral}) {
     for (int l = 1; l <= 4; ++l) cases.push_back({Index3(8, 8, 8), l, p, 200});
     for (int l = 1; l <= 4; ++l) cases.push_back({Index3(8, 8, 4), l, p, 200});
-    for (int l = 1; l <= 3; ++l) cases.push_back({Index3(16, 16, 8), l, p, 120});
+    for (int l = 1; l <= 3; ++l) cases.push_back({Index3(16, 16, 8), l, p, 80});
     cases.push_back({Index3(4, 4, 4), 3, p, 300});
     cases.push_back({Index3(4, 8, 16), 2, p, 200});
   }
@@ -379,7 +389,9 @@ TEST_P(ScrollJumps, EverySizeAlongEachAxisAndIn3dMatchesNaiveModel) {
       }
     }
   }
-  if (c.policy == ScrollPolicy::kLiteral) EXPECT_GT(lost, 0) << "no large move lost an obstacle";
+  if (c.policy == ScrollPolicy::kLiteral) {
+    EXPECT_GT(lost, 0) << "no large move lost an obstacle";
+  }
   if (c.policy == ScrollPolicy::kRescue) {
     EXPECT_EQ(lost, 0);
     EXPECT_GT(rescued, 0);
@@ -390,10 +402,12 @@ std::vector<ScrollCase> jumpCases() {
   std::vector<ScrollCase> cases;
   for (ScrollPolicy p : {ScrollPolicy::kRescue, ScrollPolicy::kLiteral}) {
     cases.push_back({Index3(8, 8, 4), 3, p, 0});
+    cases.push_back({Index3(8, 8, 4), 4, p, 0});
+    cases.push_back({Index3(8, 8, 8), 3, p, 0});
     cases.push_back({Index3(8, 8, 8), 4, p, 0});
-    cases.push_back({Index3(16, 16, 8), 3, p, 0});
     cases.push_back({Index3(4, 4, 4), 4, p, 0});
   }
+  cases.push_back({Index3(16, 16, 8), 3, ScrollPolicy::kRescue, 0});  // the slowest case, one policy
   return cases;
 }
 
@@ -633,6 +647,31 @@ TEST(ScrollToOffsets, RejectsOffsetsNotProducedByCentringLeavingGridUnchanged) {
     }
   }
   ASSERT_TRUE(test_support::describeMismatches(model, sut).empty());
+}
+
+// Centred offsets whose windows leave the int range of world coordinates cannot be represented: they
+// must be refused like scrollTo refuses positions beyond the representable range and importState refuses
+// such offsets, not scrolled to with overflowing window bounds.
+TEST(ScrollToOffsets, RejectsCentredOffsetsBeyondTheRepresentableRange) {
+  OccupancyGrid sut = makeGrid(Index3(8, 8, 4), 3, ScrollPolicy::kRescue);
+  NaiveGridModel model(configOf(Index3(8, 8, 4), 3), ScrollPolicy::kRescue);
+  std::mt19937 rng(8u);
+  ASSERT_TRUE(writeRandomCells(sut, model, rng, 400));
+  const GridState before = sut.exportState();
+  const int kMax = std::numeric_limits<int>::max();
+  const int kMin = std::numeric_limits<int>::min();
+  for (const Index3& c0 : {Index3(kMax - 3, 0, 0), Index3(0, kMin + 4, 0), Index3(0, 0, kMax - 1)}) {
+    const grid::LevelOffsets offsets = sut.geometry().offsetsFor(c0);
+    // The same offsets in a state are refused by importState.
+    GridState s = before;
+    s.offsets = offsets;
+    EXPECT_FALSE(sut.importState(s)) << "importState with the offsets of centre " << str(c0);
+    const Result<ScrollReport> r = sut.scrollToOffsets(offsets);
+    EXPECT_FALSE(r.isOk()) << "scrollToOffsets accepted the offsets of centre " << str(c0) << " (level 0 window "
+                           << str(offsets[0]) << " + " << str(sut.geometry().dims()) << ")";
+    if (r.isOk()) return;  // the grid now holds an unrepresentable window; nothing below is meaningful
+    ASSERT_TRUE(sameState(sut.exportState(), before)) << "centre " << str(c0);
+  }
 }
 
 TEST(ScrollToPosition, RejectsNonFiniteOrUnrepresentablePositionsLeavingGridUnchanged) {

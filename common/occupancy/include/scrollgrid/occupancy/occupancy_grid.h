@@ -85,6 +85,7 @@ class OccupancyGrid {
   // Centres every level on the robot's finest cell. Fails, leaving the grid unchanged, on a non-finite
   // position or one beyond the representable range.
   Result<ScrollReport> scrollTo(const Point3& robot_position_m);
+  // The same from the robot's finest cell; |c0| must be at most 2^28 per axis (checked, aborts otherwise).
   ScrollReport scrollToCentre(const Index3& c0);
   // Scrolls to offsets that centring produces (o^l = (c0 >> l) - d/2 for some c0), else an error.
   Result<ScrollReport> scrollToOffsets(const grid::LevelOffsets& offsets);
@@ -121,6 +122,8 @@ class OccupancyGrid {
  private:
   OccupancyGrid(const OccupancyGridOptions& options, const grid::Geometry& geometry);
 
+  // The centre c0 of offsets that centring produces, else an error (range checked without overflow).
+  Result<Index3> centreOfOffsets(const grid::LevelOffsets& offsets) const;
   void markHit(int level, const Index3& cell);
   void castOne(const Point3& origin_m, const Point3& end_m, UpdateReport* report);
   void applyMarks(UpdateReport* report);

@@ -84,143 +84,300 @@ struct LevelWindows {
   }
 };
 
-// floor(v) as an int; values beyond +-2^30 fine cells (far outside any window) are clamped first so the
-// conversion stays defined for any finite input.
+// floor(v) as an int without a libm call (the baseline x86-64 target has no rounding instruction); values
+// beyond +-2^30 fine cells (far outside any window) are clamped first so the conversion stays defined.
 inline int floorToInt(double v) {
   constexpr double kLimit = static_cast<double>(1 << 30);
   v = v < -kLimit ? -kLimit : (v > kLimit ? kLimit : v);
-  return static_cast<int>(std::floor(v));
+  const int t = static_cast<int>(v);  // truncation toward zero
+  return t - (static_cast<double>(t) > v ? 1 : 0);
 }
 
 // The integer endpoints of the Bresenham casters. An end outside the outer window is replaced by the cell
 // where the segment leaves it: the exit point at the exact boundary, floored, then clamped into the window
 // on every axis (the clamp moves a coordinate lying on the high face, or rounded just past a face, onto
 // the inner side: the clipped end cell is always inside and touches the exit point).
-inline FineRay fineRayOf(const FineWindows& windows, double finest_cell_inv, const grid::Point3& origin_m,
-                         const grid::Point3& end_m) {
+inline FineRay fineRayOf(const grid::Geometry& geometry, const grid::Point3& origin_m, const grid::Point3& end_m) {
   FineRay ray;
-  const double q0[3] = {origin_m.x() * finest_cell_inv, origin_m.y() * finest_cell_inv,
-                        origin_m.z() * finest_cell_inv};
-  const double q1[3] = {end_m.x() * finest_cell_inv, end_m.y() * finest_cell_inv, end_m.z() * finest_cell_inv};
+  const double inv = geometry.finestCellInv();
+  const double q0[3] = {origin_m.x() * inv, origin_m.y() * inv, origin_m.z() * inv};
+  const double q1[3] = {end_m.x() * inv, end_m.y() * inv, end_m.z() * inv};
+  const int outer = geometry.coarsestLevel();
+  int lo[3];
+  int hi[3];  // exclusive
   for (int a = 0; a < 3; ++a) {
     ray.origin[a] = floorToInt(q0[a]);
     ray.end[a] = floorToInt(q1[a]);
+    lo[a] = geometry.offset(outer)[a] * (1 << outer);
+    hi[a] = lo[a] + (geometry.dims()[a] << outer);
   }
-  const int outer = windows.num_levels - 1;
-  ray.end_inside = windows.contains(outer, ray.end);
+  ray.end_inside = ray.end[0] >= lo[0] && ray.end[0] < hi[0] && ray.end[1] >= lo[1] && ray.end[1] < hi[1] &&
+                   ray.end[2] >= lo[2] && ray.end[2] < hi[2];
   if (ray.end_inside) return ray;
 
   double t = 1.0;
   for (int a = 0; a < 3; ++a) {
-    const double lo = static_cast<double>(windows.lo[outer][a]);
-    const double hi = lo + static_cast<double>(windows.size[outer][a]);
     const double delta = q1[a] - q0[a];
-    if (q1[a] >= hi && delta > 0.0) t = std::fmin(t, (hi - q0[a]) / delta);
-    if (q1[a] < lo && delta < 0.0) t = std::fmin(t, (lo - q0[a]) / delta);
+    if (q1[a] >= hi[a] && delta > 0.0) t = std::fmin(t, (hi[a] - q0[a]) / delta);
+    if (q1[a] < lo[a] && delta < 0.0) t = std::fmin(t, (lo[a] - q0[a]) / delta);
   }
   t = std::fmax(t, 0.0);
   for (int a = 0; a < 3; ++a) {
-    const int lo = windows.lo[outer][a];
-    const int hi = lo + static_cast<int>(windows.size[outer][a]) - 1;
     const int v = floorToInt(q0[a] + t * (q1[a] - q0[a]));
-    ray.end[a] = v < lo ? lo : (v > hi ? hi : v);
+    ray.end[a] = v < lo[a] ? lo[a] : (v > hi[a] - 1 ? hi[a] - 1 : v);
   }
   return ray;
 }
 
 // --- A.1 finest-resolution Bresenham ---------------------------------------------------------------
 
-// Steps from ray.origin to ray.end along driving axis K, mapping each fine cell to its owner level by one
-// window check per step and visiting (level, fine >> level) when it differs from the previous visit.
-// Visits the end cell too when include_end. Returns the owner level of the end cell.
+// (x, y, z) from coordinates named by role: driving axis K, then the minor axes (K + 1) % 3, (K + 2) % 3.
+template <int K>
+grid::Index3 fromRoles(int k, int j, int m) {
+  if constexpr (K == 0) {
+    return {k, j, m};
+  } else if constexpr (K == 1) {
+    return {m, k, j};
+  } else {
+    return {j, m, k};
+  }
+}
+
+// A minor axis of the Bresenham line in event form: the fine step at which its (mirrored, increasing)
+// coordinate next reaches a multiple of the cell size 2^l. With offset m(i) = floor((2 i d + n) / (2 n)),
+// the axis reaches offset M at step T(M) = ceil((2 n M - n) / D), D = 2 d. Kept as T and R = T D - (2 n M - n)
+// in [0, D); one cell further is M + 2^l, i.e. 2 n 2^l more in the numerator, added without dividing.
+struct MinorAxisEvents {
+  static constexpr int kNever = 1 << 30;  // beyond any step index, with room to add increments
+
+  int next = kNever;
+  int rem = 0;
+  int incr_q = 0;  // floor(2 n 2^l / D)
+  int incr_r = 0;  // (2 n 2^l) mod D
+  int denom = 0;   // D, 0 when the axis does not move
+
+  // The first step at which an axis with |delta| = d (driving length n) has moved by offset >= 1:
+  // T(offset) = ceil((2 n offset - n) / (2 d)), kNever when d = 0.
+  static int stepReaching(int offset, int d, int n) {
+    if (d == 0) return kNever;
+    const std::int64_t num = 2 * static_cast<std::int64_t>(n) * offset - n;
+    const std::int64_t den = 2 * static_cast<std::int64_t>(d);
+    const std::int64_t t = num + den <= 0xffffffffLL
+                               ? static_cast<std::uint32_t>(num + den - 1) / static_cast<std::uint32_t>(den)
+                               : (num + den - 1) / den;
+    return t < kNever ? static_cast<int>(t) : kNever;
+  }
+
+  // At mirrored fine coordinate q (q0 at step 0), |delta| = d, driving length n, cells of 2^level.
+  void init(int q, int q0, int d, int n, int level) {
+    if (d == 0) {
+      *this = MinorAxisEvents();
+      return;
+    }
+    const std::int64_t boundary = (static_cast<std::int64_t>(q >> level) + 1) * (std::int64_t{1} << level);
+    const std::int64_t num = 2 * static_cast<std::int64_t>(n) * (boundary - q0) - n;  // > 0
+    const std::int64_t den = 2 * static_cast<std::int64_t>(d);
+    // 32-bit divisions (much faster than 64-bit ones on common cores) whenever the values fit, which they
+    // do for any ray shorter than about 2^15 fine cells.
+    const std::int64_t t = num + den <= 0xffffffffLL
+                               ? static_cast<std::uint32_t>(num + den - 1) / static_cast<std::uint32_t>(den)
+                               : (num + den - 1) / den;
+    const std::uint32_t delta = static_cast<std::uint32_t>(2 * n) << level;  // < 2^30
+    next = static_cast<int>(t);
+    rem = static_cast<int>(t * den - num);
+    incr_q = static_cast<int>(delta / static_cast<std::uint32_t>(den));
+    incr_r = static_cast<int>(delta % static_cast<std::uint32_t>(den));
+    denom = static_cast<int>(den);
+  }
+  // Moves on to the following boundary when `when`. `when` is data: masks, not a branch (compilers turn a
+  // conditional here into a jump, which mispredicts on most rays).
+  void advanceIf(bool when) {
+    const int mask = -static_cast<int>(when);
+    const int borrow = (rem - incr_r) >> 31;  // -1 when the remainder wraps
+    next += (incr_q - borrow) & mask;
+    rem += ((denom & borrow) - incr_r) & mask;
+  }
+  // Cells twice as large: the increment doubles.
+  void doubleCellSize() {
+    const int r2 = 2 * incr_r;
+    const int carry = (denom != 0 && r2 >= denom) ? 1 : 0;
+    incr_q = 2 * incr_q + carry;
+    incr_r = r2 - (carry ? denom : 0);
+  }
+};
+
+// Walks the fine Bresenham line from ray.origin to ray.end along driving axis K and visits the owner
+// cell of every step, consecutive repeats collapsed, the end cell only when include_end. Returns the
+// owner level of the end cell.
+//
+// Every decreasing axis is mirrored (q = ~p; since (~p) >> l == ~(p >> l) the mirror commutes with taking
+// parents), so all coordinates increase and a window is left exactly when a coordinate reaches its
+// exclusive upper limit: one compare per axis. Level 0 is walked step by step (every step is a new cell).
+// Coarser levels are walked one cell at a time: the next step at which each axis crosses a multiple of 2^l
+// is known exactly (MinorAxisEvents), so the loop runs once per visited cell, not 2^l times, and has no
+// data-dependent branch. Windows are left at multiples of 2^l, so leaving one is such an event too.
 template <int K, class Visitor>
-int finestBresenham(const FineWindows& windows, const FineRay& ray, int start_level, bool include_end,
+int finestBresenham(const grid::Geometry& geometry, const FineRay& ray, int start_level, bool include_end,
                     Visitor& visit) {
   constexpr int J = (K + 1) % 3;
   constexpr int M = (K + 2) % 3;
-  int p[3] = {ray.origin[0], ray.origin[1], ray.origin[2]};
-  const int n = std::abs(ray.end[K] - ray.origin[K]);
-  const int step_k = ray.end[K] >= ray.origin[K] ? 1 : -1;
-  const int step_j = ray.end[J] >= ray.origin[J] ? 1 : -1;
-  const int step_m = ray.end[M] >= ray.origin[M] ? 1 : -1;
-  const int two_dj = 2 * std::abs(ray.end[J] - ray.origin[J]);
-  const int two_dm = 2 * std::abs(ray.end[M] - ray.origin[M]);
-  const int two_n = 2 * n;
-  // e = 2 i |d| + n - 2 n (m + 1) for the current offset m of a minor axis; m grows when e reaches 0.
-  int err_j = -n;
-  int err_m = -n;
+  const int flip_k = ray.end[K] < ray.origin[K] ? -1 : 0;
+  const int flip_j = ray.end[J] < ray.origin[J] ? -1 : 0;
+  const int flip_m = ray.end[M] < ray.origin[M] ? -1 : 0;
+  const int qk0 = ray.origin[K] ^ flip_k;
+  const int qj0 = ray.origin[J] ^ flip_j;
+  const int qm0 = ray.origin[M] ^ flip_m;
+  const int n = (ray.end[K] ^ flip_k) - qk0;
+  const int dj = (ray.end[J] ^ flip_j) - qj0;
+  const int dm = (ray.end[M] ^ flip_m) - qm0;
+  const int num_levels = geometry.numLevels();
+  const grid::Index3& dims = geometry.dims();
+  // Exclusive upper limit of window `level` along an axis, in mirrored cells of that level.
+  auto limit = [&](int level, int axis, int flip) {
+    const int o = geometry.offset(level)[axis];
+    return flip != 0 ? -o : o + dims[axis];
+  };
 
   int level = start_level;
-  int last[3] = {std::numeric_limits<int>::min(), 0, 0};
-  auto visitCell = [&]() {
-    const int c0 = p[0] >> level;
-    const int c1 = p[1] >> level;
-    const int c2 = p[2] >> level;
-    if (((c0 ^ last[0]) | (c1 ^ last[1]) | (c2 ^ last[2])) != 0) {
-      last[0] = c0;
-      last[1] = c1;
-      last[2] = c2;
-      visit(level, grid::Index3(c0, c1, c2));
-    }
-  };
-  auto stepOnce = [&]() {
-    p[K] += step_k;
-    err_j += two_dj;
-    const int adv_j = ~(err_j >> 31);  // all ones when err_j >= 0
-    p[J] += step_j & adv_j;
-    err_j -= two_n & adv_j;
-    err_m += two_dm;
-    const int adv_m = ~(err_m >> 31);
-    p[M] += step_m & adv_m;
-    err_m -= two_n & adv_m;
-  };
-  auto updateLevel = [&]() {
-    if (!windows.contains(level, p)) {
-      // Rare: the ray crosses into a coarser window. A fine step moves at most one cell per axis, which the
-      // margin between windows absorbs, but loop in case; the end is inside the outer window so this stops.
-      do {
-        ++level;
-      } while (level < windows.num_levels && !windows.contains(level, p));
-      last[0] = std::numeric_limits<int>::min();
-    }
-  };
+  auto emit = [&](int ck, int cj, int cm) { visit(level, fromRoles<K>(ck ^ flip_k, cj ^ flip_j, cm ^ flip_m)); };
 
-  if (n == 0) {
-    if (include_end) visitCell();
+  int i = 0;
+  int qk = qk0;
+  int qj = qj0;
+  int qm = qm0;
+  if (level == 0) {
+    if (n == 0) {
+      if (include_end) emit(qk, qj, qm);
+      return level;
+    }
+    emit(qk, qj, qm);
+    // The step that leaves level 0: along the driving axis direct, along a minor axis the step at which it
+    // reaches its limit (divisions, once per ray, off the loop's critical path). The loop then needs no
+    // per-step test but its count.
+    const int leave = std::min(limit(0, K, flip_k) - qk0,
+                               std::min(MinorAxisEvents::stepReaching(limit(0, J, flip_j) - qj0, dj, n),
+                                        MinorAxisEvents::stepReaching(limit(0, M, flip_m) - qm0, dm, n)));
+    const int last = std::min(leave, n);
+    const int two_dj = 2 * dj;
+    const int two_dm = 2 * dm;
+    const int two_n = 2 * n;
+    // e = 2 i d + n - 2 n (m + 1) for the current offset m of a minor axis; m grows when e reaches 0.
+    int err_j = -n;
+    int err_m = -n;
+    auto stepOnce = [&]() {
+      ++qk;
+      err_j += two_dj;
+      const int adv_j = ~(err_j >> 31);  // all ones when err_j >= 0 (masks: the choice is data)
+      qj -= adv_j;
+      err_j -= two_n & adv_j;
+      err_m += two_dm;
+      const int adv_m = ~(err_m >> 31);
+      qm -= adv_m;
+      err_m -= two_n & adv_m;
+    };
+    for (i = 1; i < last; ++i) {
+      stepOnce();
+      emit(qk, qj, qm);
+    }
+    stepOnce();  // step `last`
+    if (last < leave) {  // the end, still in level 0
+      if (include_end) emit(qk, qj, qm);
+      return level;
+    }
+    level = 1;
+  }
+
+  // Coarser levels, from step i at fine position q, whose cell is not in the window of level - 1.
+  int ck = qk >> level;
+  int cj = qj >> level;
+  int cm = qm >> level;
+  int xk = limit(level, K, flip_k);
+  int xj = limit(level, J, flip_j);
+  int xm = limit(level, M, flip_m);
+  while (level + 1 < num_levels && ((ck >= xk) | (cj >= xj) | (cm >= xm))) {
+    ++level;
+    ck >>= 1;
+    cj >>= 1;
+    cm >>= 1;
+    xk = limit(level, K, flip_k);
+    xj = limit(level, J, flip_j);
+    xm = limit(level, M, flip_m);
+  }
+  if (i == n) {
+    if (include_end) emit(ck, cj, cm);
     return level;
   }
-  visitCell();
-  for (int i = 1; i < n; ++i) {
-    stepOnce();
-    updateLevel();
-    visitCell();
+  emit(ck, cj, cm);
+  int size_k = 1 << level;
+  int next_k = (ck + 1) * size_k - qk0;
+  MinorAxisEvents ev_j;
+  MinorAxisEvents ev_m;
+  ev_j.init(qj, qj0, dj, n, level);
+  ev_m.init(qm, qm0, dm, n, level);
+  for (;;) {
+    // The axes whose boundary comes first (several on a tie) step; compared pairwise so that the selects
+    // below do not wait for the minimum.
+    const bool ak = (next_k <= ev_j.next) & (next_k <= ev_m.next);
+    const bool aj = (ev_j.next <= next_k) & (ev_j.next <= ev_m.next);
+    const bool am = (ev_m.next <= next_k) & (ev_m.next <= ev_j.next);
+    const int s = std::min(next_k, std::min(ev_j.next, ev_m.next));
+    if (s > n) break;
+    ck += ak ? 1 : 0;
+    cj += aj ? 1 : 0;
+    cm += am ? 1 : 0;
+    next_k += ak ? size_k : 0;
+    ev_j.advanceIf(aj);
+    ev_m.advanceIf(am);
+    if ((ck == xk) | (cj == xj) | (cm == xm)) [[unlikely]] {
+      // Into a coarser window. Along each axis the next boundary of the parent cell is the current next
+      // boundary when the cell index is odd, else the one after it.
+      do {
+        next_k += (ck & 1) == 0 ? size_k : 0;
+        ev_j.advanceIf((cj & 1) == 0);
+        ev_m.advanceIf((cm & 1) == 0);
+        ck >>= 1;
+        cj >>= 1;
+        cm >>= 1;
+        size_k <<= 1;
+        ev_j.doubleCellSize();
+        ev_m.doubleCellSize();
+        ++level;
+        xk = limit(level, K, flip_k);
+        xj = limit(level, J, flip_j);
+        xm = limit(level, M, flip_m);
+      } while (level + 1 < num_levels && ((ck >= xk) | (cj >= xj) | (cm >= xm)));
+    }
+    if (s == n) {
+      if (include_end) emit(ck, cj, cm);
+      break;
+    }
+    emit(ck, cj, cm);
   }
-  stepOnce();
-  updateLevel();
-  if (include_end) visitCell();
   return level;
 }
 
 template <class Visitor>
 bool castFinestBresenham(const grid::Geometry& geometry, const grid::Point3& origin_m, const grid::Point3& end_m,
                          Visitor& visit, int* end_level, grid::Index3* end_cell) {
-  const FineWindows windows(geometry);
-  const FineRay ray = fineRayOf(windows, geometry.finestCellInv(), origin_m, end_m);
-  const int start_level = windows.ownerOf(ray.origin);
-  SCROLLGRID_DCHECK(start_level == 0, "castRay: the origin must lie inside the finest level");
-  if (start_level >= windows.num_levels) return false;  // origin outside the grid: nothing to cast
-
+  const FineRay ray = fineRayOf(geometry, origin_m, end_m);
+  const grid::Index3 origin(ray.origin[0], ray.origin[1], ray.origin[2]);
+  int start_level = 0;
+  if (!geometry.isInside(0, origin)) [[unlikely]] {
+    start_level = geometry.ownerLevel(origin);
+    SCROLLGRID_DCHECK(false, "castRay: the origin must lie inside the finest level");
+    if (start_level < 0) return false;  // origin outside the grid: nothing to cast
+  }
   const int dx = std::abs(ray.end[0] - ray.origin[0]);
   const int dy = std::abs(ray.end[1] - ray.origin[1]);
   const int dz = std::abs(ray.end[2] - ray.origin[2]);
   const bool include_end = !ray.end_inside;
   int level = 0;
   if (dx >= dy && dx >= dz) {
-    level = finestBresenham<0>(windows, ray, start_level, include_end, visit);
+    level = finestBresenham<0>(geometry, ray, start_level, include_end, visit);
   } else if (dy >= dz) {
-    level = finestBresenham<1>(windows, ray, start_level, include_end, visit);
+    level = finestBresenham<1>(geometry, ray, start_level, include_end, visit);
   } else {
-    level = finestBresenham<2>(windows, ray, start_level, include_end, visit);
+    level = finestBresenham<2>(geometry, ray, start_level, include_end, visit);
   }
   if (!ray.end_inside) return false;
   *end_level = level;
@@ -275,7 +432,7 @@ bool castMultiresBresenham(const grid::Geometry& geometry, const grid::Point3& o
                            Visitor& visit, int* end_level, grid::Index3* end_cell) {
   const FineWindows fine_windows(geometry);
   const LevelWindows windows(geometry);
-  const FineRay ray = fineRayOf(fine_windows, geometry.finestCellInv(), origin_m, end_m);
+  const FineRay ray = fineRayOf(geometry, origin_m, end_m);
   int level = fine_windows.ownerOf(ray.origin);
   SCROLLGRID_DCHECK(level == 0, "castRay: the origin must lie inside the finest level");
   if (level >= windows.num_levels) return false;

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <tuple>
 
-namespace scrollgrid::test_support {
+namespace scrollgrid::test {
 
 bool LevelCell::operator<(const LevelCell& o) const {
   return std::make_tuple(level, cell.x(), cell.y(), cell.z()) <
@@ -49,7 +49,8 @@ std::vector<grid::Index3> referenceBresenhamLine(const grid::Index3& a, const gr
   return cells;
 }
 
-std::vector<LevelCell> collapsedOwnerCells(const grid::Geometry& geometry, const std::vector<grid::Index3>& fine_cells) {
+std::vector<LevelCell> collapsedOwnerCells(const grid::Geometry& geometry,
+                                           const std::vector<grid::Index3>& fine_cells) {
   std::vector<LevelCell> out;
   for (const grid::Index3& f : fine_cells) {
     const int l = geometry.ownerLevel(f);
@@ -87,13 +88,29 @@ TouchedOwners referenceTouchedOwners(const grid::Geometry& geometry, const grid:
   const double inv = geometry.finestCellInv();
   const Eigen::Vector3d q0 = origin_m * inv;
   const Eigen::Vector3d q1 = end_m * inv;
-  const double length = (q1 - q0).norm();
+  // Only the part of the segment within the outer window grown by two cells can meet a cell of the grid.
+  const Eigen::Vector3d lo_w = geometry.fineLo(geometry.coarsestLevel()).cast<double>().array() - 2.0;
+  const Eigen::Vector3d hi_w = geometry.fineHi(geometry.coarsestLevel()).cast<double>().array() + 2.0;
+  double t_lo = 0.0;
+  double t_hi = 1.0;
+  for (int ax = 0; ax < 3; ++ax) {
+    const double d = q1[ax] - q0[ax];
+    if (d == 0.0) continue;
+    double ta = (lo_w[ax] - q0[ax]) / d;
+    double tb = (hi_w[ax] - q0[ax]) / d;
+    if (ta > tb) std::swap(ta, tb);
+    t_lo = std::max(t_lo, ta);
+    t_hi = std::min(t_hi, tb);
+  }
+  TouchedOwners out;
+  if (t_lo > t_hi) return out;
+  const double length = (t_hi - t_lo) * (q1 - q0).norm();
   const long long samples = static_cast<long long>(std::ceil(length / 0.1)) + 1;
 
   std::set<std::tuple<int, int, int>> candidates;
   grid::Index3 previous(0, 0, 0);
   for (long long s = 0; s <= samples; ++s) {
-    const double t = samples > 0 ? static_cast<double>(s) / static_cast<double>(samples) : 0.0;
+    const double t = t_lo + (t_hi - t_lo) * static_cast<double>(s) / static_cast<double>(samples);
     const Eigen::Vector3d q = q0 + t * (q1 - q0);
     const grid::Index3 f(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
                          static_cast<int>(std::floor(q.z())));
@@ -104,7 +121,6 @@ TouchedOwners referenceTouchedOwners(const grid::Geometry& geometry, const grid:
         for (int dz = -1; dz <= 1; ++dz) candidates.insert({f.x() + dx, f.y() + dy, f.z() + dz});
   }
 
-  TouchedOwners out;
   for (const auto& [x, y, z] : candidates) {
     const grid::Index3 f(x, y, z);
     const int l = geometry.ownerLevel(f);
@@ -150,4 +166,4 @@ bool cellsTouch(const LevelCell& a, const LevelCell& b) {
   return true;
 }
 
-}  // namespace scrollgrid::test_support
+}  // namespace scrollgrid::test

@@ -1,15 +1,16 @@
 #pragma once
 // Naive references for the ray casters (common/occupancy/raycast.h): slow, written for obviousness.
 
-#include <Eigen/Core>
 #include <ostream>
 #include <set>
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "scrollgrid/grid/geometry.h"
 
-namespace scrollgrid::test_support {
+namespace scrollgrid::test {
 
 // A cell at some level.
 struct LevelCell {
@@ -31,7 +32,8 @@ std::vector<grid::Index3> referenceBresenhamLine(const grid::Index3& a, const gr
 
 // The owner cell of each finest cell by geometry.ownerLevel() (level -1 and the fine cell itself when
 // outside the outer window), consecutive duplicates collapsed.
-std::vector<LevelCell> collapsedOwnerCells(const grid::Geometry& geometry, const std::vector<grid::Index3>& fine_cells);
+std::vector<LevelCell> collapsedOwnerCells(const grid::Geometry& geometry,
+                                           const std::vector<grid::Index3>& fine_cells);
 
 // Whether the segment a-b meets the closed box [lo, hi] (slab test in long double).
 bool segmentMeetsBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& lo,
@@ -57,4 +59,4 @@ Eigen::Vector3d referenceOuterExitCells(const grid::Geometry& geometry, const gr
 // corner neighbours at one level, and the matching notion across levels.
 bool cellsTouch(const LevelCell& a, const LevelCell& b);
 
-}  // namespace scrollgrid::test_support
+}  // namespace scrollgrid::test

@@ -45,6 +45,7 @@ inline Index3 firstChildOf(const Index3& v, int n = 1) {
 }
 
 // The finest cell containing p: floor(p / r0). Every level derives from this, never from floor(p / r_l).
+// Precondition: |p / r0| < 2^31 per axis (callers range-check input first; the ray casters clamp).
 inline Index3 fineCellOf(const Point3& p_m, double finest_cell_inv) {
   return {static_cast<int>(std::floor(p_m.x() * finest_cell_inv)),
           static_cast<int>(std::floor(p_m.y() * finest_cell_inv)),

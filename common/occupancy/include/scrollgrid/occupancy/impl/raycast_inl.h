@@ -31,7 +31,7 @@ namespace detail {
 // Integer endpoints of a ray in finest-cell coordinates.
 struct FineRay {
   int origin[3] = {0, 0, 0};
-  int end[3] = {0, 0, 0};  // the end cell, or the cell where the segment leaves the outer window
+  int end[3] = {0, 0, 0};   // the end cell, or the cell where the segment leaves the outer window
   bool end_inside = false;  // the unclipped end lies inside the outer window
 };
 
@@ -97,7 +97,8 @@ inline int floorToInt(double v) {
 // where the segment leaves it: the exit point at the exact boundary, floored, then clamped into the window
 // on every axis (the clamp moves a coordinate lying on the high face, or rounded just past a face, onto
 // the inner side: the clipped end cell is always inside and touches the exit point).
-inline FineRay fineRayOf(const grid::Geometry& geometry, const grid::Point3& origin_m, const grid::Point3& end_m) {
+inline FineRay fineRayOf(const grid::Geometry& geometry, const grid::Point3& origin_m,
+                         const grid::Point3& end_m) {
   FineRay ray;
   const double inv = geometry.finestCellInv();
   const double q0[3] = {origin_m.x() * inv, origin_m.y() * inv, origin_m.z() * inv};
@@ -145,8 +146,8 @@ grid::Index3 fromRoles(int k, int j, int m) {
 
 // A minor axis of the Bresenham line in event form: the fine step at which its (mirrored, increasing)
 // coordinate next reaches a multiple of the cell size 2^l. With offset m(i) = floor((2 i d + n) / (2 n)),
-// the axis reaches offset M at step T(M) = ceil((2 n M - n) / D), D = 2 d. Kept as T and R = T D - (2 n M - n)
-// in [0, D); one cell further is M + 2^l, i.e. 2 n 2^l more in the numerator, added without dividing.
+// the axis reaches offset M at step T(M) = ceil((2 n M - n) / D), D = 2 d. Kept as T and R = T D - (2 n M -
+// n) in [0, D); one cell further is M + 2^l, i.e. 2 n 2^l more in the numerator, added without dividing.
 struct MinorAxisEvents {
   static constexpr int kNever = 1 << 30;  // beyond any step index, with room to add increments
 
@@ -200,7 +201,7 @@ struct MinorAxisEvents {
   // Cells twice as large: the increment doubles.
   void doubleCellSize() {
     const int r2 = 2 * incr_r;
-    const int carry = (denom != 0 && r2 >= denom) ? 1 : 0;
+    const int carry = static_cast<int>(denom != 0) & static_cast<int>(r2 >= denom);
     incr_q = 2 * incr_q + carry;
     incr_r = r2 - (carry ? denom : 0);
   }
@@ -214,8 +215,8 @@ struct MinorAxisEvents {
 // parents), so all coordinates increase and a window is left exactly when a coordinate reaches its
 // exclusive upper limit: one compare per axis. Level 0 is walked step by step (every step is a new cell).
 // Coarser levels are walked one cell at a time: the next step at which each axis crosses a multiple of 2^l
-// is known exactly (MinorAxisEvents), so the loop runs once per visited cell, not 2^l times, and has no
-// data-dependent branch. Windows are left at multiples of 2^l, so leaving one is such an event too.
+// is known exactly (MinorAxisEvents), so the loop runs once per visited cell, not 2^l times, and branches
+// only to stop or change level. Windows are left at multiples of 2^l, so leaving one is such an event too.
 template <int K, class Visitor>
 int finestBresenham(const grid::Geometry& geometry, const FineRay& ray, int start_level, bool include_end,
                     Visitor& visit) {
@@ -239,7 +240,9 @@ int finestBresenham(const grid::Geometry& geometry, const FineRay& ray, int star
   };
 
   int level = start_level;
-  auto emit = [&](int ck, int cj, int cm) { visit(level, fromRoles<K>(ck ^ flip_k, cj ^ flip_j, cm ^ flip_m)); };
+  auto emit = [&](int ck, int cj, int cm) {
+    visit(level, fromRoles<K>(ck ^ flip_k, cj ^ flip_j, cm ^ flip_m));
+  };
 
   int i = 0;
   int qk = qk0;
@@ -279,7 +282,7 @@ int finestBresenham(const grid::Geometry& geometry, const FineRay& ray, int star
       stepOnce();
       emit(qk, qj, qm);
     }
-    stepOnce();  // step `last`
+    stepOnce();          // step `last`
     if (last < leave) {  // the end, still in level 0
       if (include_end) emit(qk, qj, qm);
       return level;
@@ -325,7 +328,7 @@ int finestBresenham(const grid::Geometry& geometry, const FineRay& ray, int star
     ck += ak ? 1 : 0;
     cj += aj ? 1 : 0;
     cm += am ? 1 : 0;
-    next_k += ak ? size_k : 0;
+    next_k += size_k & -static_cast<int>(ak);  // a mask: a select here may become a mispredicted jump
     ev_j.advanceIf(aj);
     ev_m.advanceIf(am);
     if ((ck == xk) | (cj == xj) | (cm == xm)) [[unlikely]] {
@@ -357,8 +360,8 @@ int finestBresenham(const grid::Geometry& geometry, const FineRay& ray, int star
 }
 
 template <class Visitor>
-bool castFinestBresenham(const grid::Geometry& geometry, const grid::Point3& origin_m, const grid::Point3& end_m,
-                         Visitor& visit, int* end_level, grid::Index3* end_cell) {
+bool castFinestBresenham(const grid::Geometry& geometry, const grid::Point3& origin_m,
+                         const grid::Point3& end_m, Visitor& visit, int* end_level, grid::Index3* end_cell) {
   const FineRay ray = fineRayOf(geometry, origin_m, end_m);
   const grid::Index3 origin(ray.origin[0], ray.origin[1], ray.origin[2]);
   int start_level = 0;
@@ -387,34 +390,27 @@ bool castFinestBresenham(const grid::Geometry& geometry, const grid::Point3& ori
 
 // --- A.2 multiresolution Bresenham -----------------------------------------------------------------
 
-// Integer Bresenham from a to b with the tie rule above, one step at a time, runtime driving axis.
+// Integer Bresenham from a to b with the tie rule above, one step at a time. The driving axis needs no
+// special case: with |delta| = n its error term advances it on every step.
 class BresenhamWalk {
  public:
   BresenhamWalk(const int a[3], const int b[3]) {
-    int best = 0;
     for (int ax = 0; ax < 3; ++ax) {
       p_[ax] = a[ax];
       step_[ax] = b[ax] >= a[ax] ? 1 : -1;
       delta2_[ax] = 2 * std::abs(b[ax] - a[ax]);
-      if (delta2_[ax] > delta2_[best]) best = ax;
     }
-    k_ = best;
-    n_ = delta2_[k_] / 2;
+    n_ = std::max(delta2_[0], std::max(delta2_[1], delta2_[2])) / 2;
     err_[0] = err_[1] = err_[2] = -n_;
   }
   const int* cell() const { return p_; }
   int steps() const { return n_; }
   void step() {
     for (int ax = 0; ax < 3; ++ax) {
-      if (ax == k_) {
-        p_[ax] += step_[ax];
-        continue;
-      }
       err_[ax] += delta2_[ax];
-      if (err_[ax] >= 0) {
-        p_[ax] += step_[ax];
-        err_[ax] -= 2 * n_;
-      }
+      const int adv = ~(err_[ax] >> 31);  // all ones when err >= 0 (a mask: the choice is data)
+      p_[ax] += step_[ax] & adv;
+      err_[ax] -= (2 * n_) & adv;
     }
   }
 
@@ -423,13 +419,13 @@ class BresenhamWalk {
   int step_[3];
   int delta2_[3];
   int err_[3];
-  int k_ = 0;
   int n_ = 0;
 };
 
 template <class Visitor>
-bool castMultiresBresenham(const grid::Geometry& geometry, const grid::Point3& origin_m, const grid::Point3& end_m,
-                           Visitor& visit, int* end_level, grid::Index3* end_cell) {
+bool castMultiresBresenham(const grid::Geometry& geometry, const grid::Point3& origin_m,
+                           const grid::Point3& end_m, Visitor& visit, int* end_level,
+                           grid::Index3* end_cell) {
   const FineWindows fine_windows(geometry);
   const LevelWindows windows(geometry);
   const FineRay ray = fineRayOf(geometry, origin_m, end_m);
@@ -475,76 +471,111 @@ bool castMultiresBresenham(const grid::Geometry& geometry, const grid::Point3& o
 // --- A.3 multiresolution voxel traversal -----------------------------------------------------------
 
 // Amanatides-Woo on the segment q(t) = q0 + t (q1 - q0), t in [0, 1], in finest-cell units, at level l
-// with cells of 2^l fine cells. Ray parameters of the next boundary are recomputed from the cell index
-// (no accumulation). Stops at the end cell, at t = 1, or when the ray leaves the outer window.
+// with cells of 2^l fine cells. Stops at the end cell, at t = 1, or when the ray leaves the outer window.
+// Cells are half-open, as everywhere: a ray running along a face belongs to the cells above it.
 template <class Visitor>
 bool castMultiresVoxelTraversal(const grid::Geometry& geometry, const grid::Point3& origin_m,
                                 const grid::Point3& end_m, Visitor& visit, int* end_level,
                                 grid::Index3* end_cell) {
-  const FineWindows fine_windows(geometry);
   const LevelWindows windows(geometry);
   const double inv = geometry.finestCellInv();
   const double q0[3] = {origin_m.x() * inv, origin_m.y() * inv, origin_m.z() * inv};
   const double q1[3] = {end_m.x() * inv, end_m.y() * inv, end_m.z() * inv};
-  int fine[3];
-  int fine_end[3];
-  for (int a = 0; a < 3; ++a) {
-    fine[a] = floorToInt(q0[a]);
-    fine_end[a] = floorToInt(q1[a]);
+  const grid::Index3 fine(floorToInt(q0[0]), floorToInt(q0[1]), floorToInt(q0[2]));
+  const grid::Index3 fine_end(floorToInt(q1[0]), floorToInt(q1[1]), floorToInt(q1[2]));
+  int level = 0;
+  if (!geometry.isInside(0, fine)) [[unlikely]] {
+    level = geometry.ownerLevel(fine);
+    SCROLLGRID_DCHECK(false, "castRay: the origin must lie inside the finest level");
+    if (level < 0) return false;  // origin outside the grid: nothing to cast
   }
-  int level = fine_windows.ownerOf(fine);
-  SCROLLGRID_DCHECK(level == 0, "castRay: the origin must lie inside the finest level");
-  if (level >= windows.num_levels) return false;
-  const int owner = fine_windows.ownerOf(fine_end);
-  const bool end_inside = owner < windows.num_levels;
+  const int owner = geometry.ownerLevel(fine_end);
+  const bool end_inside = owner >= 0;
   int target[3] = {0, 0, 0};
   if (end_inside) {
     for (int a = 0; a < 3; ++a) target[a] = fine_end[a] >> owner;
   }
 
-  int step[3];
-  double inv_delta[3];
-  for (int a = 0; a < 3; ++a) {
-    const double delta = q1[a] - q0[a];
-    step[a] = delta > 0.0 ? 1 : (delta < 0.0 ? -1 : 0);
-    inv_delta[a] = step[a] != 0 ? 1.0 / delta : 0.0;
-  }
-  constexpr double kNever = std::numeric_limits<double>::infinity();
-  int cell[3];
-  for (int a = 0; a < 3; ++a) cell[a] = fine[a] >> level;
-  double t_max[3];
-  auto boundaryT = [&](int a) {
-    if (step[a] == 0) return kNever;
-    const double size = static_cast<double>(1 << level);
-    const double boundary = static_cast<double>(cell[a] + (step[a] > 0 ? 1 : 0)) * size;
-    return (boundary - q0[a]) * inv_delta[a];
+  // All state in scalars (x, y, z): indexing arrays by the chosen axis would put a store-to-load round trip
+  // on the loop-carried path. An axis that does not move has its next boundary at kNever, finite so that
+  // multiplying it by a 0/1 selector stays finite.
+  constexpr double kNever = 1e300;
+  const double dqx = q1[0] - q0[0];
+  const double dqy = q1[1] - q0[1];
+  const double dqz = q1[2] - q0[2];
+  const int sx = dqx > 0.0 ? 1 : (dqx < 0.0 ? -1 : 0);
+  const int sy = dqy > 0.0 ? 1 : (dqy < 0.0 ? -1 : 0);
+  const int sz = dqz > 0.0 ? 1 : (dqz < 0.0 ? -1 : 0);
+  const double ix = sx != 0 ? 1.0 / dqx : 0.0;
+  const double iy = sy != 0 ? 1.0 / dqy : 0.0;
+  const double iz = sz != 0 ? 1.0 / dqz : 0.0;
+  int cx = fine[0] >> level;
+  int cy = fine[1] >> level;
+  int cz = fine[2] >> level;
+  double tx, ty, tz;     // ray parameter of the next boundary per axis
+  double dtx, dty, dtz;  // between two boundaries
+  // From the cell index, so increments never accumulate across a level change.
+  auto boundaryT = [](int c, int step, double size, double q, double inv_d) {
+    if (step == 0) return kNever;
+    return (static_cast<double>(c + (step > 0 ? 1 : 0)) * size - q) * inv_d;
   };
-  for (int a = 0; a < 3; ++a) t_max[a] = boundaryT(a);
+  auto startLevel = [&]() {
+    const double size = static_cast<double>(1 << level);
+    tx = boundaryT(cx, sx, size, q0[0], ix);
+    ty = boundaryT(cy, sy, size, q0[1], iy);
+    tz = boundaryT(cz, sz, size, q0[2], iz);
+    dtx = sx != 0 ? size * std::fabs(ix) : kNever;
+    dty = sy != 0 ? size * std::fabs(iy) : kNever;
+    dtz = sz != 0 ? size * std::fabs(iz) : kNever;
+  };
+  startLevel();
+  unsigned lox = static_cast<unsigned>(windows.lo[level][0]);
+  unsigned loy = static_cast<unsigned>(windows.lo[level][1]);
+  unsigned loz = static_cast<unsigned>(windows.lo[level][2]);
+  const unsigned size_x = windows.size[0];
+  const unsigned size_y = windows.size[1];
+  const unsigned size_z = windows.size[2];
 
-  // Every iteration moves one cell; a segment inside a window of at most 2^21 fine cells crosses fewer
-  // than this many boundaries per level, so the cap only guards against a broken invariant.
-  const long long max_iterations = 3LL * ((1LL << 21) + 2) * windows.num_levels;
-  for (long long it = 0; it < max_iterations; ++it) {
-    if (end_inside && level == owner && cell[0] == target[0] && cell[1] == target[1] && cell[2] == target[2]) {
-      break;
-    }
-    visit(level, grid::Index3(cell[0], cell[1], cell[2]));
-    int a = t_max[0] <= t_max[1] ? 0 : 1;
-    if (t_max[2] < t_max[a]) a = 2;
-    if (!(t_max[a] <= 1.0)) break;  // the segment ends in this cell (also catches a zero-length ray)
-    cell[a] += step[a];
-    if (windows.contains(level, cell)) {
-      t_max[a] = boundaryT(a);
+  // Terminates: every iteration moves one cell along one axis in the direction of travel, so the ray leaves
+  // each window after finitely many steps even if t stopped growing (a huge finite delta).
+  const int end_level_or_none = end_inside ? owner : -1;
+  const int end_x = target[0];
+  const int end_y = target[1];
+  const int end_z = target[2];
+  for (;;) {
+    if (((level ^ end_level_or_none) | (cx ^ end_x) | (cy ^ end_y) | (cz ^ end_z)) == 0) break;
+    visit(level, grid::Index3(cx, cy, cz));
+    // One axis per step, x before y before z on a tie (the cell between is touched at an edge or corner).
+    const bool ax = (tx <= ty) & (tx <= tz);
+    const bool ay = !ax & (ty <= tz);
+    const bool az = !ax & !ay;
+    const double t = std::min(tx, std::min(ty, tz));
+    if (!(t <= 1.0)) break;            // the segment ends in this cell (also a zero-length ray)
+    cx += sx & -static_cast<int>(ax);  // masks, not selects: compilers branch on these, and they are data
+    cy += sy & -static_cast<int>(ay);
+    cz += sz & -static_cast<int>(az);
+    tx += dtx * static_cast<double>(ax);
+    ty += dty * static_cast<double>(ay);
+    tz += dtz * static_cast<double>(az);
+    if (((static_cast<unsigned>(cx) - lox >= size_x) | (static_cast<unsigned>(cy) - loy >= size_y) |
+         (static_cast<unsigned>(cz) - loz >= size_z)) == 0) {
       continue;
     }
-    // Leaving window l at t_max[a]: the ray enters the parent of the new cell, which has a child outside
-    // window l (so it is active) and lies in window l + 1 by the margin.
+    // Leaving window l: the ray enters the parent of the new cell, which has a child outside window l (so
+    // it is active) and lies in window l + 1 by the margin.
+    int c[3] = {cx, cy, cz};
     do {
-      for (int b = 0; b < 3; ++b) cell[b] >>= 1;
+      for (int b = 0; b < 3; ++b) c[b] >>= 1;
       ++level;
-    } while (level < windows.num_levels && !windows.contains(level, cell));
+    } while (level < windows.num_levels && !windows.contains(level, c));
     if (level >= windows.num_levels) break;  // left the outer window: a free ray ends here
-    for (int b = 0; b < 3; ++b) t_max[b] = boundaryT(b);
+    cx = c[0];
+    cy = c[1];
+    cz = c[2];
+    lox = static_cast<unsigned>(windows.lo[level][0]);
+    loy = static_cast<unsigned>(windows.lo[level][1]);
+    loz = static_cast<unsigned>(windows.lo[level][2]);
+    startLevel();
   }
   if (!end_inside) return false;
   *end_level = owner;

@@ -280,22 +280,30 @@ Result<UpdateReport> OccupancyGrid::integrateDisparity(const DisparityFrame& fra
   const Index3 outer_hi = geometry_.fineHi(geometry_.coarsestLevel());
 
   UpdateReport report;
+  // World direction of pixel (u, v) per unit depth: r * ((u - cx) / f, (v - cy) / f, 1).
+  const Eigen::Vector3d du = r.col(0) * inv_f;
+  const double inv_r0 = geometry_.finestCellInv();
+  constexpr double kMaxKeyCells = 1 << 30;  // beyond, floor to int is undefined: such ends get no key
   for (int v = 0; v < cam.height_px; ++v) {
     std::uint64_t left_key = kNoKey;
+    const Eigen::Vector3d row_dir = r.col(2) + r.col(1) * ((v - cam.cy_px) * inv_f) - du * cam.cx_px;
+    const float* row = frame.disparity_px.data() + static_cast<std::size_t>(v) * w;
     for (int u = 0; u < w; ++u) {
-      const float disparity = frame.disparity_px[static_cast<std::size_t>(v) * w + u];
+      const float disparity = row[u];
       std::uint64_t key = kNoKey;
       if (!cam.isValidDisparity(disparity)) {
         ++report.skipped;
       } else {
-        const double z = fb / disparity;
-        const Point3 ray_camera((u - cam.cx_px) * z * inv_f, (v - cam.cy_px) * z * inv_f, z);
-        const Point3 end = origin + r * ray_camera;
-        const Index3 c = grid::fineCellOf(end, geometry_.finestCellInv());
-        if (skip_duplicates && (c.array() >= outer_lo.array()).all() && (c.array() < outer_hi.array()).all()) {
-          key = (static_cast<std::uint64_t>(c.x() - outer_lo.x()) << 42) |
-                (static_cast<std::uint64_t>(c.y() - outer_lo.y()) << 21) |
-                static_cast<std::uint64_t>(c.z() - outer_lo.z());
+        const Point3 end = origin + (row_dir + du * u) * (fb / disparity);
+        const Point3 q = end * inv_r0;
+        if (skip_duplicates && q.cwiseAbs().maxCoeff() < kMaxKeyCells) {
+          const Index3 c(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
+                         static_cast<int>(std::floor(q.z())));
+          if ((c.array() >= outer_lo.array()).all() && (c.array() < outer_hi.array()).all()) {
+            key = (static_cast<std::uint64_t>(c.x() - outer_lo.x()) << 42) |
+                  (static_cast<std::uint64_t>(c.y() - outer_lo.y()) << 21) |
+                  static_cast<std::uint64_t>(c.z() - outer_lo.z());
+          }
         }
         if (key == kNoKey || (key != left_key && key != end_keys_[u])) castOne(origin, end, &report);
       }

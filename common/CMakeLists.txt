@@ -2,8 +2,10 @@
 add_subdirectory(base)
 add_subdirectory(grid)
 add_subdirectory(occupancy)
+add_subdirectory(edt)
 add_subdirectory(sim)
+add_subdirectory(planning)
 
 # Everything of the core, for executables and tests.
 add_library(scrollgrid_core INTERFACE)
-target_link_libraries(scrollgrid_core INTERFACE scrollgrid::occupancy scrollgrid::sim)
+target_link_libraries(scrollgrid_core INTERFACE scrollgrid::occupancy scrollgrid::edt scrollgrid::sim scrollgrid::planning)

@@ -5,13 +5,29 @@
 
 namespace scrollgrid::sim {
 
-Eigen::Isometry3d cameraPose(const Point3& body_position_m, double body_yaw_rad, double pitch_down_rad,
-                             double forward_offset_m) {
-  // Body FLU: x forward, y left, z up. Optical: z = forward, x = -left (right), y = -up (down).
+namespace {
+// Body FLU: x forward, y left, z up. Optical: z = forward, x = -left (right), y = -up (down).
+Eigen::Matrix3d bodyRotationOptical() {
   Eigen::Matrix3d body_R_optical;
   body_R_optical.col(0) = Eigen::Vector3d(0, -1, 0);
   body_R_optical.col(1) = Eigen::Vector3d(0, 0, -1);
   body_R_optical.col(2) = Eigen::Vector3d(1, 0, 0);
+  return body_R_optical;
+}
+}  // namespace
+
+Eigen::Isometry3d cameraPoseFromBody(const Eigen::Isometry3d& world_T_body, double pitch_down_rad,
+                                     double forward_offset_m) {
+  Eigen::Isometry3d body_T_camera = Eigen::Isometry3d::Identity();
+  body_T_camera.linear() =
+      Eigen::AngleAxisd(pitch_down_rad, Eigen::Vector3d::UnitY()).toRotationMatrix() * bodyRotationOptical();
+  body_T_camera.translation() = Eigen::Vector3d(forward_offset_m, 0, 0);
+  return world_T_body * body_T_camera;
+}
+
+Eigen::Isometry3d cameraPose(const Point3& body_position_m, double body_yaw_rad, double pitch_down_rad,
+                             double forward_offset_m) {
+  const Eigen::Matrix3d body_R_optical = bodyRotationOptical();
   const Eigen::Matrix3d pitch = Eigen::AngleAxisd(pitch_down_rad, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const Eigen::Matrix3d yaw = Eigen::AngleAxisd(body_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();

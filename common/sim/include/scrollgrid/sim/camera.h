@@ -14,12 +14,19 @@ namespace scrollgrid::sim {
 Eigen::Isometry3d cameraPose(const Point3& body_position_m, double body_yaw_rad, double pitch_down_rad = 0.1,
                              double forward_offset_m = 0.1);
 
+// world_T_camera of the same camera on a body with the full orientation world_T_body (FLU): the camera
+// tilts with the vehicle's roll and pitch. Equals cameraPose() for a level body.
+Eigen::Isometry3d cameraPoseFromBody(const Eigen::Isometry3d& world_T_body, double pitch_down_rad = 0.1,
+                                     double forward_offset_m = 0.1);
+
 // Disparity f * B / depth per pixel of `camera`; NaN where nothing lies within max_range_m (sky).
 std::vector<float> renderIdealDisparity(const Forest& forest, const occupancy::StereoCameraModel& camera,
                                         const Eigen::Isometry3d& world_T_camera, double max_range_m);
 
 // The 160x120 disparity camera of the thesis: the VI-Sensor (80 deg horizontal FOV, baseline 0.11 m)
-// downsampled from 752x480, so f = 448.1 / 4.7 px.
+// downsampled from 752x480, so f = 448.1 / 4.7 px. Square pixels keep the full horizontal FOV; the image
+// is then taller than the sensor's (64 vs 56 deg), and rows 0-8 and 111-119 lie outside it
+// (insideSensorFov() in disparity_source.h).
 occupancy::StereoCameraModel thesisDisparityCamera();
 
 }  // namespace scrollgrid::sim

@@ -1,7 +1,7 @@
 #pragma once
 // Forests in the style of forest_gen (REFERENCE.md): trees placed uniformly and independently over a square,
-// each a vertical trunk cylinder with a conical crown, scaled by s ~ U(0.3, 1); a ground plane at z = 0.
-// Exact clearance and ray queries against this true geometry.
+// each a vertical trunk cylinder with a conical crown, one of six shapes scaled by s ~ U(0.3, 1); a ground
+// plane at z = 0. Exact clearance and ray queries against this true geometry.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -20,7 +20,20 @@ struct Tree {
   double height_m = 12.0;       // top of trunk and crown
   double crown_base_m = 2.0;    // crown from here to height_m
   double crown_radius_m = 3.0;  // at the crown base, narrowing linearly to 0 at the top
+  int shape = 0;                // index into the six shapes (texture variety; geometry is in the fields above)
+  double scale = 1.0;           // s of the shape this tree was made from
+  double yaw_rad = 0.0;         // uniform, as forest_gen; the geometry is symmetric, the bark texture is not
+
+  // Radius of the tree's horizontal cross-section at height z_m (trunk or crown, whichever is wider); 0 above.
+  double radiusAtHeightM(double z_m) const;
 };
+
+// The six tree shapes at scale 1 (height, trunk radius, crown base, crown radius in metres).
+struct TreeShape {
+  double height_m, trunk_radius_m, crown_base_m, crown_radius_m;
+};
+inline constexpr int kNumTreeShapes = 6;
+const TreeShape& treeShape(int index);
 
 struct ForestParams {
   double side_m = 50.0;        // square [0, side] x [0, side]
@@ -28,25 +41,54 @@ struct ForestParams {
   double min_scale = 0.3;
   double max_scale = 1.0;
   std::uint64_t seed = 1;
+  // false (forest_gen): exactly round(side^2 * density) trees. true: the count is Poisson with that mean,
+  // which makes the positions a homogeneous Poisson process over the square.
+  bool poisson_count = false;
   Status validate() const;
+};
+
+enum class SurfaceKind { kGround, kTrunk, kCrown };
+
+struct RayHit {
+  double t_m = 0.0;                 // distance along the unit ray direction
+  SurfaceKind kind = SurfaceKind::kGround;
+  int tree = -1;                    // index into trees(), -1 for the ground
+  Point3 normal{0.0, 0.0, 1.0};     // outward unit normal at the hit (meaningless for a ray starting inside)
 };
 
 class Forest {
  public:
   static Result<Forest> generate(const ForestParams& params);
-  explicit Forest(std::vector<Tree> trees, double side_m) : trees_(std::move(trees)), side_m_(side_m) {}
+  explicit Forest(std::vector<Tree> trees, double side_m);
 
   const std::vector<Tree>& trees() const { return trees_; }
   double sideM() const { return side_m_; }
-  // Distance from p to the nearest tree surface (negative inside a tree); the ground is not an obstacle here.
+  // Signed distance from p to the nearest tree surface (negative inside a tree); the ground is not an obstacle
+  // here (its clearance is p.z()).
   double clearanceM(const Point3& p) const;
+  // Index of the tree nearest to p (by clearanceM), -1 when there are none.
+  int nearestTree(const Point3& p) const;
   // Distance along the unit direction dir from origin to the first surface (trees or ground z = 0) within
-  // max_range_m, or nullopt.
+  // max_range_m, or nullopt. 0 when origin is inside a tree or below the ground.
   std::optional<double> raycast(const Point3& origin, const Point3& dir, double max_range_m) const;
+  // The same with what was hit.
+  std::optional<RayHit> raycastHit(const Point3& origin, const Point3& dir, double max_range_m) const;
+  // raycastHit testing every tree, without the spatial index (the oracle of the index in tests).
+  std::optional<RayHit> raycastHitBruteForce(const Point3& origin, const Point3& dir, double max_range_m) const;
+  double maxTreeHeightM() const { return max_height_m_; }
 
  private:
+  void buildIndex();
+
   std::vector<Tree> trees_;
   double side_m_ = 50.0;
+  double max_height_m_ = 0.0;
+  // Uniform 2D grid over the trees' bounding discs: cell (i, j) lists the trees whose disc overlaps it.
+  double cell_m_ = 2.0;
+  Eigen::Vector2d grid_min_m_{0.0, 0.0};
+  int cells_x_ = 0, cells_y_ = 0;
+  std::vector<std::uint32_t> cell_start_;  // CSR: trees of cell c are cell_items_[cell_start_[c] .. [c + 1])
+  std::vector<std::uint32_t> cell_items_;
 };
 
 }  // namespace scrollgrid::sim

@@ -1,0 +1,3 @@
+scrollgrid_module(edt
+  SOURCES src/multires_edt.cc src/edt_scan.cc src/edt_query.cc src/uniform_baseline.cc src/map_delta.cc
+  DEPS scrollgrid::occupancy)

@@ -1,0 +1,193 @@
+#pragma once
+// Structured multiresolution Euclidean distance transform (thesis ch. 4), see docs/EDT.md.
+//
+// Squared distances in m^2, truncated at T^2, are kept per level in float grids with the occupancy's
+// circular layout (grid::Geometry::levelIndex). The transform is separable: an L1 scan along z on the
+// occupancy, then lower-envelope (Felzenszwalb-Huttenlocher) scans along x, then y. A scan line starts
+// at some level k and runs through all level-k cells of its cross-section and, beyond the level-k
+// window, through the coarser ancestors, so it crosses L - k levels; vertex positions, levels and
+// indices are precomputed per axis and per k on every update. Lines are processed in groups, one per
+// coarsest cross-section cell (finer lines in 2D Morton order); a group's results are merged by
+// minimum in a small buffer and then written, so the passes run in place with bounded scratch.
+//
+// With one level this is an exact Felzenszwalb-Huttenlocher transform: the uniform baseline
+// (uniform_baseline.h adds ewok's bounding-box update).
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "scrollgrid/base/status.h"
+#include "scrollgrid/edt/map_delta.h"
+#include "scrollgrid/grid/geometry.h"
+#include "scrollgrid/occupancy/occupancy_grid.h"
+
+namespace scrollgrid::edt {
+
+struct EdtOptions {
+  double truncation_m = 1.0;        // distances saturate here (the baseline's 1.0 m)
+  bool unknown_is_obstacle = false;  // obstacles: occupied cells, and unknown ones too when true
+  // Keep the per-axis grids (after z, after x) that the incremental update needs. Without them only
+  // computeBatch is available and memory is one float grid.
+  bool incremental = true;
+  // Batch: scan only where an obstacle (then a finite distance) is within T along the scan axis; the
+  // rest is T by construction. False scans every line in full (the plain algorithm, for comparison).
+  bool sparse_batch = true;
+
+  std::string invalidReason() const;
+  Status validate() const;
+};
+
+// Distances in metres of every cell, occluded ones included (their value means nothing), in the
+// documented state layout: per level, index (gx * dy + gy) * dz + gz with g = v - o^l.
+struct DistanceState {
+  grid::GridConfig config;
+  grid::LevelOffsets offsets{};
+  double truncation_m = 0.0;
+  std::vector<float> distances_m;  // num_levels * dx * dy * dz
+};
+
+// ewok's bounding-box update of the uniform baseline (REFERENCE.md): the box of the flipped cells grown
+// by floor(T / r) cells is recomputed. kFaithful reads only the occupancy inside the box, as ewok does,
+// and misses nearer obstacles outside it; kCorrect also reads the T-margin around the box.
+enum class EwokVariant : std::uint8_t { kFaithful, kCorrect };
+
+struct UpdateStats {
+  long long lines = 0;     // line segments scanned, all passes
+  long long vertices = 0;  // line vertices gathered, all passes
+  bool batch = false;      // the update fell back to (or was) a full recompute
+  std::array<double, 3> pass_ms{};  // wall time of the z, x and y passes
+};
+
+class MultiresEdt {
+ public:
+  static Result<MultiresEdt> create(const grid::GridConfig& config, const EdtOptions& options);
+
+  const EdtOptions& options() const { return options_; }
+  const grid::Geometry& geometry() const { return geometry_; }
+  double truncationM() const { return options_.truncation_m; }
+  bool initialised() const { return initialised_; }
+
+  // Recomputes everything from the occupancy (its geometry is adopted). Errors if the grid's
+  // configuration differs from this transform's.
+  Status computeBatch(const occupancy::OccupancyGrid& grid);
+  // Truncated incremental update (thesis 4.3) after the occupancy changed by delta since the last
+  // computeBatch or update. Falls back to a batch (mask.full) when not initialised or when the delta's
+  // scrolls do not lead from this transform's offsets to the grid's. Needs options().incremental.
+  Result<ChangeMask> update(const occupancy::OccupancyGrid& grid, const MapDelta& delta);
+  const UpdateStats& lastStats() const { return stats_; }
+  // Uniform baseline only (one level, initialised, grid not scrolled since): ewok's box update with
+  // Felzenszwalb-Huttenlocher passes z, y, x on the box (uniform_baseline.cc).
+  Status ewokUpdate(const occupancy::OccupancyGrid& grid, std::span<const occupancy::CellChange> flipped,
+                    EwokVariant variant);
+
+  // --- cell values ---
+  float squaredDistanceM2(int level, const Index3& cell) const { return dist_sq_[geometry_.levelIndex(level, cell)]; }
+  double distanceM(int level, const Index3& cell) const;
+  std::span<const float> levelSquaredM2(int level) const {
+    return {dist_sq_.data() + static_cast<std::size_t>(level) * geometry_.cellsPerLevel(), geometry_.cellsPerLevel()};
+  }
+
+  // --- queries (docs/EDT.md, "Queries") ---
+  // Trilinear interpolation of distances over the 8 cell centres of the point's owner level around p;
+  // a corner that is not active at that level takes the value of the owner cell of its centre. The
+  // truncation distance (gradient zero) outside the outer window.
+  double distanceAt(const Point3& p_m) const;
+  double distanceAt(const Point3& p_m, Eigen::Vector3d* gradient) const;
+  // Batch form; gradients may be empty (not computed), else the same size as points.
+  void distancesAt(std::span<const Point3> points_m, std::span<double> distances_m,
+                   std::span<Eigen::Vector3d> gradients) const;
+
+  // --- state export / import (keyframes) ---
+  DistanceState exportState() const;
+  Status importState(const DistanceState& state);
+
+  std::size_t allocatedBytes() const;
+
+ private:
+  // Per axis and per starting level k: the vertices of a line, sorted by position along the axis.
+  struct LineTemplate {
+    std::vector<std::int8_t> level;
+    std::vector<std::uint32_t> a_mem;   // level base + wrapped scan-axis part of the memory index
+    std::vector<std::uint32_t> a_grid;  // v - o^j along the scan axis: index into a slab or local row
+    std::vector<std::int32_t> a_coarse;  // coarsest-level world coordinate along the scan axis
+    std::vector<double> pos_m;          // cell centre along the scan axis, from the outer window's low edge
+    // Runs of consecutive vertices of one level: [run_begin[r], run_begin[r + 1]) at run_level[r].
+    std::vector<int> run_begin;
+    std::vector<int> run_level;
+    // Vertices a line of this level writes (docs/EDT.md, "Sharing"): within T of its level's window;
+    // for a virtual line (a covered cross-section) also farther than T from the finer window.
+    int own_lo = 0, own_hi = 0;
+    int virt_lo[2] = {0, 0}, virt_hi[2] = {0, 0};
+  };
+  struct Line {
+    int level = 0;
+    bool own = true;  // false: a virtual line of a covered cross-section, for its far cells
+    bool leaf = true;  // no finer lines below: its own-level cells are written directly, not merged
+    std::array<std::uint32_t, grid::kMaxLevels> cross_mem{};   // wrapped cross part per level >= level
+    std::array<std::uint32_t, grid::kMaxLevels> cross_slab{};  // slab row start per level >= level
+    std::array<std::uint32_t, grid::kMaxLevels> cross_local{};  // row start in local_ (batch x, y passes)
+  };
+  // Which pass: 0 = z (L1 on occupancy), 1 = x, 2 = y (lower envelopes).
+  struct PassAxes {
+    int a, b, c;
+  };
+
+  MultiresEdt(const grid::Geometry& geometry, const EdtOptions& options);
+
+  void adoptGeometry(const grid::LevelOffsets& offsets);
+  void buildTemplates();
+  void buildObstacleTable(const occupancy::OccupancyParams& params);
+  int collectLines(int pass, int gb, int gc);
+  // Runs one pass over all groups (indicator == nullptr) or over the marked coarse intervals.
+  // Changed outputs mark next (pass + 1's indicator, dilated along its axis) or the change mask.
+  void runPass(int pass, const std::uint8_t* occupancy, const float* in, float* out,
+               const std::uint8_t* indicator, std::uint8_t* next, bool compare);
+  // Marks the coarsest cells holding an obstacle cell of any level in indicator_[0], dilated along z.
+  void markObstacleBlocks(const std::uint8_t* occupancy);
+  void processInterval(int pass, int num_lines, int gb, int gc, int a0, int a1, const std::uint8_t* occupancy,
+                       const float* in, float* out, std::uint8_t* next, bool compare, bool local);
+  // Batch x and y passes: copies the cells of coarse cross row gb between a grid and local_, where the
+  // scan axis is contiguous (level-major, then cross b, cross c, scan axis).
+  void copyRow(int pass, int gb, const float* from, float* to, bool to_local);
+  void markDilated(std::uint8_t* grid, int axis, const Index3& coarse);
+  void markDirtyFromScroll(const ScrollStep& step);
+  float cornerValue(int level, const Index3& cell) const;
+
+  grid::Geometry geometry_;
+  EdtOptions options_;
+  float trunc_sq_m2_ = 1.0f;
+  std::array<int, 3> dilation_cells_{};  // ceil(T / coarsest cell) per axis (same for all)
+  std::array<bool, 256> obstacle_{};
+  bool initialised_ = false;
+  bool axis_grids_valid_ = false;  // dz_sq_, dzx_sq_ match dist_sq_
+  // During a sparse batch: outputs start at T^2 and finite outputs (not changed ones) mark the next pass.
+  bool sparse_batch_run_ = false;
+  UpdateStats stats_;
+
+  std::vector<float> dist_sq_;  // final squared distances, all levels
+  std::vector<float> dz_sq_;    // after the z pass (incremental)
+  std::vector<float> dzx_sq_;   // after the x pass (incremental)
+
+  std::array<std::array<LineTemplate, grid::kMaxLevels>, 3> templates_;
+  std::vector<Line> lines_;        // lines of the current group, Morton order
+  std::vector<float> slab_;        // merge buffer of the current group
+  std::vector<float> local_;       // one coarse cross row of the grid, scan axis contiguous (batch)
+  std::array<std::array<std::uint32_t, grid::kMaxLevels>, 3> local_offset_{};  // per pass, per level
+  std::vector<double> env_pos_;    // envelope scratch
+  std::vector<double> env_f_;
+  std::vector<double> env_z_;
+  std::vector<int> env_v_;
+  std::vector<double> l1_fw_;      // L1 scratch
+  std::vector<std::uint8_t> changed_a_;  // coarse scan-axis cells that changed in the current group
+  std::vector<std::uint8_t> marks_;      // dilated indicator column of the current group
+  // Coarsest-level indicators (one byte per coarsest cell, wrapIndex order): which outputs of each
+  // pass to recompute; blocks_ collects the change mask.
+  std::array<std::vector<std::uint8_t>, 3> indicator_;
+  std::vector<std::uint8_t> blocks_;
+  std::vector<std::uint8_t> dirty_;
+};
+
+}  // namespace scrollgrid::edt

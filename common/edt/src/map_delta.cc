@@ -1,0 +1,44 @@
+#include "scrollgrid/edt/map_delta.h"
+
+namespace scrollgrid::edt {
+
+void MapDelta::addScroll(const occupancy::ScrollReport& report) {
+  if (report.moved()) scrolls.push_back({report.old_offsets, report.new_offsets});
+  changes.insert(changes.end(), report.state_changes.begin(), report.state_changes.end());
+}
+
+void MapDelta::addUpdate(const occupancy::UpdateReport& report) { addChanges(report.flipped); }
+
+void MapDelta::addChanges(std::span<const occupancy::CellChange> changes_in) {
+  changes.insert(changes.end(), changes_in.begin(), changes_in.end());
+}
+
+void MapDelta::clear() {
+  scrolls.clear();
+  changes.clear();
+}
+
+bool ChangeMask::covers(int level, const Index3& cell) const {
+  if (full) return true;
+  const Index3 block = grid::parentOf(cell, coarsest_level - level);
+  const Index3 g = block - coarse_offset;
+  if ((g.array() < 0).any() || (g.array() >= dims_cells.array()).any()) return false;
+  return blocks[(static_cast<std::size_t>(g.x()) * dims_cells.y() + g.y()) * dims_cells.z() + g.z()] != 0;
+}
+
+std::size_t ChangeMask::changedBlocks() const {
+  std::size_t n = 0;
+  for (std::uint8_t b : blocks) n += b != 0;
+  return n;
+}
+
+std::vector<std::uint8_t> ChangeMask::columns() const {
+  std::vector<std::uint8_t> cols(static_cast<std::size_t>(dims_cells.x()) * dims_cells.y(), full ? 1 : 0);
+  if (full) return cols;
+  for (std::size_t i = 0; i < blocks.size(); ++i) {
+    if (blocks[i]) cols[i / dims_cells.z()] = 1;
+  }
+  return cols;
+}
+
+}  // namespace scrollgrid::edt

@@ -1,0 +1,34 @@
+#pragma once
+// The planner's read-only view of a distance field. The planner depends on nothing else of the map: an
+// adapter from the EDT (or an analytic scene in tests) implements this interface.
+
+#include <limits>
+#include <span>
+
+#include <Eigen/Core>
+
+namespace scrollgrid::planning {
+
+class DistanceField {
+ public:
+  static constexpr double kUnknownStamp = std::numeric_limits<double>::quiet_NaN();
+
+  virtual ~DistanceField() = default;
+
+  // Distance in metres from p to the nearest obstacle, saturating at truncationM() (also where nothing
+  // is mapped: unknown counts as free, as in the baseline); 0 inside an obstacle for an unsigned field,
+  // negative for a signed one. When gradient is not null it receives d distance / d p (zero where the
+  // value is saturated). Implementations must be safe to call concurrently from several threads.
+  virtual double distanceAt(const Eigen::Vector3d& p_m, Eigen::Vector3d* gradient) const = 0;
+  // Batch form: distances_m.size() == points_m.size(); gradients empty (not wanted) or the same size.
+  // The default loops over distanceAt; an implementation may do better (one lock, cache locality).
+  virtual void distancesAt(std::span<const Eigen::Vector3d> points_m, std::span<double> distances_m,
+                           std::span<Eigen::Vector3d> gradients) const;
+  // The saturation distance (the EDT's truncation), metres.
+  virtual double truncationM() const = 0;
+  // Acquisition stamp, in seconds on the planner's clock, of the newest sensor data the field reflects;
+  // kUnknownStamp (NaN) when the field does not know. The planner treats old or unknown stamps as stale.
+  virtual double stampS() const { return kUnknownStamp; }
+};
+
+}  // namespace scrollgrid::planning

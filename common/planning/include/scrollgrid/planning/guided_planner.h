@@ -1,0 +1,72 @@
+#pragma once
+// The search-guided multi-start planner (the thesis's future work; docs/PLANNING.md, "Better planner").
+// Same interface, window, objective terms and safety as the faithful planner; per tick it optimises
+// several initialisations and keeps the cheapest plan that passes the clearance check:
+//   1. the warm start (the faithful planner's only candidate);
+//   2. a corridor: A* on the distance field (corridor_search.h) from the plan's first free segment to the
+//      endpoint target (again in a wider box when blocked), the free points fitted to it at the reference
+//      speed;
+//   3. while no candidate is clear and time remains: random restarts, the warm start shifted sideways.
+// Each optimisation is capped by max_evaluations_per_candidate and by a share of time_budget_s; the two
+// main candidates always run (with at least a quarter of the budget each), so an overloaded machine makes
+// a tick late rather than planless. The warm start is kept unless another candidate is cheaper by
+// switch_margin (no flip-flopping between equivalent detours).
+// Defaults that differ from the faithful planner: endpoint timing kProgress and cost span kAllFree.
+
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string_view>
+
+#include "scrollgrid/planning/corridor_search.h"
+#include "scrollgrid/planning/planner.h"
+
+namespace scrollgrid::planning {
+
+struct GuidedOptions {
+  PlannerOptions planner = defaultPlanner();
+  SearchOptions search;
+  double time_budget_s = 0.008;  // search and optimisations of a tick together (soft, see above)
+  int max_evaluations_per_candidate = 300;
+  bool always_search = true;        // false: search only when the warm start is not clear
+  double wide_search_factor = 2.0;  // a corridor not found is searched again with margins this much wider
+  int max_restarts = 2;
+  double restart_offset_m = 1.5;  // lateral shift of a restart, uniform in [-offset, offset]
+  double switch_margin = 0.1;     // relative cost advantage needed to leave the warm start
+  double fit_jerk_weight = 1e-3;  // regularisation of the corridor fit
+  std::uint64_t seed = 1;
+
+  static PlannerOptions defaultPlanner();
+  Status validate() const;
+};
+
+struct GuidedStats {
+  int searches = 0;
+  int searches_found = 0;  // the corridor reached the endpoint target (or its free substitute)
+  int search_wins = 0;     // ticks whose plan came from the corridor
+  int restart_wins = 0;    // ticks whose plan came from a random restart
+};
+
+class GuidedPlanner final : public RecedingHorizonPlanner {
+ public:
+  static Result<GuidedPlanner> create(const GuidedOptions& options = {});
+
+  std::string_view name() const override { return "guided"; }
+  std::unique_ptr<Planner> clone() const override { return std::make_unique<GuidedPlanner>(*this); }
+  const GuidedStats& stats() const { return stats_; }
+  const GuidedOptions& guidedOptions() const { return guided_; }
+  // The corridor of the last search (empty if none ran).
+  const std::vector<Eigen::Vector3d>& lastCorridor() const { return last_corridor_; }
+
+ private:
+  explicit GuidedPlanner(const GuidedOptions& options);
+  SolveOutput solve(const SolveInput& in) override;
+
+  GuidedOptions guided_;
+  CorridorSearch search_;
+  std::mt19937_64 rng_;
+  GuidedStats stats_;
+  std::vector<Eigen::Vector3d> last_corridor_;
+};
+
+}  // namespace scrollgrid::planning

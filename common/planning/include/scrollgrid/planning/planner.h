@@ -1,0 +1,168 @@
+#pragma once
+// The receding-horizon planner interface (docs/PLANNING.md, "Interface"), shared by the faithful ewok
+// planner (ewok_planner.h) and the search-guided one (guided_planner.h), so a user or the supervisor can
+// swap them.
+//
+// The planner keeps a window of num_control_points control points of a uniform B-spline: num_fixed fixed
+// ones (segment 0 of the window, made of fixed points only, is the one being flown) and the free ones it
+// optimises. Each tick, about once per dt:
+//   1. if the tick is late (the vehicle has entered segment 1), the planned points it has reached are
+//      committed as they are;
+//   2. checks (valid state, fresh field) and optimises the free points (warm-started from the last plan);
+//   3. checks the plan against min_clearance_m; on a stale field, a failed optimisation or a collision it
+//      brakes to a stop along the current trajectory instead (fallback, with its reason);
+//   4. commits the first free point (it becomes fixed and is sent to the controller) and appends a copy
+//      of the last point, as ewok does. A tick more than dt/2 early only replans.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scrollgrid/base/status.h"
+#include "scrollgrid/planning/bspline.h"
+#include "scrollgrid/planning/distance_field.h"
+#include "scrollgrid/planning/optimizer.h"
+#include "scrollgrid/planning/reference.h"
+#include "scrollgrid/planning/window_cost.h"
+
+namespace scrollgrid::planning {
+
+struct VehicleState {
+  double time_s = 0.0;
+  Eigen::Vector3d position_m{0.0, 0.0, 0.0};
+  Eigen::Vector3d velocity_m_s{0.0, 0.0, 0.0};
+};
+
+enum class FallbackReason : std::uint8_t {
+  kNone,
+  kStaleField,       // field stamp unknown, older than max_field_age_s, or that far in the future
+  kOptimizerFailed,  // NLopt failed or produced a non-finite result
+  kCollision,        // the optimised plan comes closer than min_clearance_m to an obstacle
+  kInvalidState,     // non-finite position or velocity
+};
+const char* fallbackReasonName(FallbackReason reason);
+
+// Where the endpoint term's reference sample is taken.
+enum class EndpointTiming : std::uint8_t {
+  kTime,      // g(t_e), t_e the window's end time (ewok: the reference runs on the clock)
+  kProgress,  // g(t_c + (t_e - t_1)), t_c the reference time closest to the plan at the first free
+              // segment's start t_1: the target stays one horizon ahead of the vehicle's progress
+};
+
+struct PlannerOptions {
+  int order = 6;
+  double dt_s = 0.5;
+  int num_control_points = 13;
+  int num_fixed = 6;  // >= order, so that segment 0 has no free point
+  CostParams cost;
+  OptimizerOptions optimizer;
+  EndpointTiming endpoint_timing = EndpointTiming::kTime;
+
+  // Safety.
+  double max_field_age_s = 1.0;         // older stamps (or newer by as much) are stale
+  bool accept_unstamped_field = false;  // a field without stamp (NaN) is stale unless this is set
+  double min_clearance_m = 0.35;        // the plan is checked against this (robot radius)
+  int check_samples_per_segment = 20;
+  double check_horizon_s = 0.0;    // checked span from the first free segment, 0: to the window end
+  bool brake_on_collision = true;  // false: commit a colliding plan (ewok), reported in the tick
+  double brake_deceleration_m_s2 = 3.0;
+  double reset_distance_m = 1.0;  // re-initialise when the state is this far from the plan
+
+  // REFERENCE.md's planner: order 6, dt 0.5 s, 13 points (6 fixed), ewok's weights, LD_MMA xtol 1e-4.
+  static PlannerOptions ewok() { return PlannerOptions{}; }
+  Status validate() const;
+};
+
+struct TickReport {
+  // Control points newly fixed by this tick, in order: what the controller appends to its spline. When
+  // reset is set they start with the fixed points of the re-initialised window (the controller restarts).
+  std::vector<Vector3> committed_m;
+  UniformBspline window;  // the window after the tick: fixed points, then the plan
+  FallbackReason fallback = FallbackReason::kNone;
+  bool reset = false;              // the window was (re-)initialised from the state
+  bool collision_ignored = false;  // the plan was below min_clearance_m but brake_on_collision is off
+  CostBreakdown cost;              // of the chosen plan (before committing)
+  OptimizerOutcome optimizer_outcome = OptimizerOutcome::kFailed;
+  int evaluations = 0;                   // objective evaluations, all candidates
+  int candidates = 0;                    // optimisations run
+  double planned_min_clearance_m = 0.0;  // over the checked span of the plan that was kept
+  double solve_time_s = 0.0;
+
+  bool braking() const { return fallback != FallbackReason::kNone; }
+};
+
+// Not thread-safe: one planner per thread (the field it reads may be shared).
+class Planner {
+ public:
+  virtual ~Planner() = default;
+  // One replanning tick (see the file comment). Errors, with the planner unchanged, on a non-finite or
+  // decreasing time, or a non-finite state before the first plan.
+  virtual Result<TickReport> tick(const VehicleState& state, const DistanceField& field,
+                                  const GlobalReference& reference) = 0;
+  virtual bool initialised() const = 0;
+  // The current window (empty before the first tick).
+  virtual const UniformBspline& window() const = 0;
+  virtual std::string_view name() const = 0;
+  virtual std::unique_ptr<Planner> clone() const = 0;
+};
+
+// Steps 1-4 of the file comment; subclasses provide the optimisation of the free points.
+class RecedingHorizonPlanner : public Planner {
+ public:
+  Result<TickReport> tick(const VehicleState& state, const DistanceField& field,
+                          const GlobalReference& reference) final;
+  bool initialised() const final { return initialised_; }
+  const UniformBspline& window() const final { return window_; }
+  const PlannerOptions& options() const { return options_; }
+  // Run-time changes a supervisor may make between ticks: the optimiser's caps, and whether a plan
+  // below min_clearance_m is braked for or committed.
+  Status setOptimizerOptions(const OptimizerOptions& optimizer);
+  void setBrakeOnCollision(bool brake) { options_.brake_on_collision = brake; }
+
+ protected:
+  struct SolveInput {
+    const DistanceField& field;
+    const GlobalReference& reference;
+    double time_s;
+    std::chrono::steady_clock::time_point started;
+  };
+  struct SolveOutput {
+    std::vector<double> x;  // free points, WindowCost layout
+    CostBreakdown cost;
+    OptimizerOutcome outcome = OptimizerOutcome::kFailed;
+    int evaluations = 0;
+    int candidates = 0;
+  };
+
+  explicit RecedingHorizonPlanner(const PlannerOptions& options);  // CHECKs options (validate first)
+
+  // Optimises the free points of window_ with cost_ (fixed points, endpoint target and field set).
+  virtual SolveOutput solve(const SolveInput& in) = 0;
+
+  // Minimum field distance over the checked span of window points pts.
+  double checkedClearanceM(const std::vector<Vector3>& pts, const DistanceField& field) const;
+  // The free points of window_ as a WindowCost vector.
+  std::vector<double> currentFree() const;
+  double firstFreeSegmentStartS() const {
+    return window_.segmentStartS(options_.num_fixed - options_.order + 1);
+  }
+
+  PlannerOptions options_;
+  WindowCost cost_;
+  UniformBspline window_;
+
+ private:
+  void initialiseFrom(const VehicleState& state);
+  void commitFirstFree(std::vector<Vector3>* committed);
+  bool fieldIsStale(const DistanceField& field, double time_s) const;
+  ReferenceSample endpointTarget(const GlobalReference& reference) const;
+
+  bool initialised_ = false;
+  double last_time_s_ = 0.0;
+};
+
+}  // namespace scrollgrid::planning

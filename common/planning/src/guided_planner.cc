@@ -1,0 +1,179 @@
+#include "scrollgrid/planning/guided_planner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "scrollgrid/planning/window_fit.h"
+
+namespace scrollgrid::planning {
+namespace {
+
+enum Source : int { kWarm = 0, kCorridor = 1, kRestart = 2 };
+
+struct Candidate {
+  std::vector<double> x;
+  CostBreakdown cost;
+  double total = std::numeric_limits<double>::infinity();
+  double clearance_m = -std::numeric_limits<double>::infinity();
+  OptimizerOutcome outcome = OptimizerOutcome::kFailed;
+  int source = kWarm;
+};
+
+}  // namespace
+
+PlannerOptions GuidedOptions::defaultPlanner() {
+  PlannerOptions p = PlannerOptions::ewok();
+  p.endpoint_timing = EndpointTiming::kProgress;
+  p.cost.span = CostSpan::kAllFree;
+  return p;
+}
+
+Status GuidedOptions::validate() const {
+  if (Status s = planner.validate(); !s) return s;
+  if (Status s = search.validate(); !s) return s;
+  if (!(time_budget_s > 0.0) || !std::isfinite(time_budget_s))
+    return Status::invalid("time_budget_s must be > 0");
+  if (max_evaluations_per_candidate < 1) return Status::invalid("max_evaluations_per_candidate must be >= 1");
+  if (max_restarts < 0) return Status::invalid("max_restarts must be >= 0");
+  if (!(restart_offset_m >= 0.0)) return Status::invalid("restart_offset_m must be >= 0");
+  if (!(switch_margin >= 0.0 && switch_margin < 1.0))
+    return Status::invalid("switch_margin must be in [0, 1)");
+  if (!(fit_jerk_weight >= 0.0)) return Status::invalid("fit_jerk_weight must be >= 0");
+  if (!(wide_search_factor >= 1.0)) return Status::invalid("wide_search_factor must be >= 1");
+  return Status::ok();
+}
+
+Result<GuidedPlanner> GuidedPlanner::create(const GuidedOptions& options) {
+  if (Status s = options.validate(); !s) return s;
+  return GuidedPlanner(options);
+}
+
+GuidedPlanner::GuidedPlanner(const GuidedOptions& options)
+    : RecedingHorizonPlanner(options.planner),
+      guided_(options),
+      search_(options.search),
+      rng_(options.seed) {}
+
+RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point deadline = in.started + std::chrono::duration_cast<Clock::duration>(
+                                                      std::chrono::duration<double>(guided_.time_budget_s));
+  SolveOutput out;
+  std::vector<Candidate> cands;
+  const double min_clear = options_.min_clearance_m;
+
+  // Optimises from x with a share (1 / shares) of the remaining budget. A main candidate (warm start,
+  // corridor) always runs, with at least a quarter of the budget, so that an overloaded machine delays the
+  // tick instead of leaving it without a plan; an optional one (restart) only runs within the budget.
+  auto run = [&](std::vector<double> x, int source, int shares, bool optional) {
+    const double remaining = std::chrono::duration<double>(deadline - Clock::now()).count();
+    if (optional && remaining <= 0.0) return false;
+    OptimizerOptions opt = options_.optimizer;
+    const double cap = std::max(remaining / std::max(1, shares), 0.25 * guided_.time_budget_s);
+    opt.max_time_s = opt.max_time_s > 0.0 ? std::min(opt.max_time_s, cap) : cap;
+    opt.max_evaluations = opt.max_evaluations > 0
+                              ? std::min(opt.max_evaluations, guided_.max_evaluations_per_candidate)
+                              : guided_.max_evaluations_per_candidate;
+    const OptimizerReport r = minimizeMma(cost_, &x, opt);
+    ++out.candidates;
+    out.evaluations += r.evaluations;
+    Candidate c;
+    c.outcome = r.outcome;
+    c.source = source;
+    if (r.usable()) {
+      c.total = cost_.total(x.data(), nullptr, &c.cost);
+      c.clearance_m = checkedClearanceM(cost_.windowPoints(x.data()), in.field);
+    }
+    c.x = std::move(x);
+    cands.push_back(std::move(c));
+    return true;
+  };
+  auto anyClear = [&] {
+    return std::any_of(cands.begin(), cands.end(), [&](const Candidate& c) {
+      return c.outcome != OptimizerOutcome::kFailed && c.clearance_m >= min_clear;
+    });
+  };
+
+  // The corridor first (bounded by the budget), so that both main candidates share what is left.
+  const std::vector<double> warm = currentFree();
+  const double t1 = firstFreeSegmentStartS();
+  std::vector<double> corridor_x;
+  const bool warm_clear_before = checkedClearanceM(cost_.windowPoints(warm.data()), in.field) >= min_clear;
+  if (guided_.always_search || !warm_clear_before) {
+    const Eigen::Vector3d start = window_.evaluate(t1);
+    const Eigen::Vector3d goal = cost_.endpointTarget().position_m;
+    // Bounded by max_expansions, and by the budget on an overloaded machine.
+    const Clock::time_point search_deadline = deadline;
+    SearchResult sr = search_.search(in.field, start, goal, search_deadline);
+    if (!sr.found && !sr.timed_out && guided_.wide_search_factor > 1.0 && Clock::now() < search_deadline) {
+      SearchResult w = search_.search(in.field, start, goal, search_deadline, guided_.wide_search_factor);
+      if (w.found || (!w.path_m.empty() && !sr.path_m.empty() &&
+                      (w.path_m.back() - goal).norm() < (sr.path_m.back() - goal).norm())) {
+        sr = std::move(w);
+      }
+    }
+    ++stats_.searches;
+    stats_.searches_found += sr.found;
+    last_corridor_ = sr.path_m;
+    if (sr.path_m.size() >= 2) {
+      const double speed = in.reference.speedMS();
+      const std::vector<Eigen::Vector3d>& path = sr.path_m;
+      auto target = [&](double t) { return pointAlong(path, speed * std::max(0.0, t - t1)); };
+      const std::vector<Vector3> free =
+          fitFreePoints(window_, options_.num_fixed, target, guided_.fit_jerk_weight, false);
+      corridor_x.resize(cost_.numVariables());
+      WindowCost::packFree(free, corridor_x.data());
+    }
+  }
+  run(warm, kWarm, corridor_x.empty() ? 1 : 2, false);
+  if (!corridor_x.empty()) run(std::move(corridor_x), kCorridor, 1, false);
+
+  // Random restarts: the warm start shifted sideways (relative to the reference), more so further ahead.
+  const Eigen::Vector3d along = in.reference.goalM() - window_.evaluate(firstFreeSegmentStartS());
+  Eigen::Vector3d lateral(-along.y(), along.x(), 0.0);
+  if (lateral.norm() < 1e-9) lateral = Eigen::Vector3d::UnitY();
+  lateral.normalize();
+  std::uniform_real_distribution<double> offset(-guided_.restart_offset_m, guided_.restart_offset_m);
+  for (int r = 0; r < guided_.max_restarts && !anyClear(); ++r) {
+    std::vector<double> x = warm;
+    const double o = offset(rng_);
+    const int nf = cost_.numFree();
+    for (int i = 0; i < nf; ++i) {
+      const double ramp = static_cast<double>(i + 1) / nf;
+      for (int a = 0; a < 3; ++a) x[3 * i + a] += o * ramp * lateral[a];
+    }
+    if (!run(std::move(x), kRestart, 1, true)) break;
+  }
+
+  // Choose: the cheapest clear candidate; the warm start unless beaten by switch_margin.
+  const Candidate* best = nullptr;
+  for (const Candidate& c : cands) {
+    if (c.outcome == OptimizerOutcome::kFailed || c.clearance_m < min_clear) continue;
+    if (best == nullptr) {
+      best = &c;
+      continue;
+    }
+    const double factor = best->source == kWarm ? 1.0 - guided_.switch_margin : 1.0;
+    if (c.total < factor * best->total) best = &c;
+  }
+  if (best == nullptr) {  // nothing clear: the cheapest usable one (the base class will brake)
+    for (const Candidate& c : cands) {
+      if (c.outcome != OptimizerOutcome::kFailed && (best == nullptr || c.total < best->total)) best = &c;
+    }
+  }
+  if (best == nullptr) {
+    out.outcome = OptimizerOutcome::kFailed;
+    return out;
+  }
+  if (best->source == kCorridor) ++stats_.search_wins;
+  if (best->source == kRestart) ++stats_.restart_wins;
+  out.x = best->x;
+  out.cost = best->cost;
+  out.outcome = best->outcome;
+  return out;
+}
+
+}  // namespace scrollgrid::planning

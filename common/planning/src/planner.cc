@@ -1,0 +1,204 @@
+#include "scrollgrid/planning/planner.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "scrollgrid/base/check.h"
+#include "scrollgrid/planning/window_fit.h"
+
+namespace scrollgrid::planning {
+
+const char* fallbackReasonName(FallbackReason reason) {
+  switch (reason) {
+    case FallbackReason::kNone:
+      return "none";
+    case FallbackReason::kStaleField:
+      return "stale_field";
+    case FallbackReason::kOptimizerFailed:
+      return "optimizer_failed";
+    case FallbackReason::kCollision:
+      return "collision";
+    case FallbackReason::kInvalidState:
+      return "invalid_state";
+  }
+  return "unknown";
+}
+
+Status PlannerOptions::validate() const {
+  if (order < 2 || order > kMaxSplineOrder) return Status::invalid("order must be in [2, 12]");
+  if (!(dt_s > 0.0) || !std::isfinite(dt_s)) return Status::invalid("dt_s must be > 0");
+  if (num_fixed < order) return Status::invalid("num_fixed must be >= order (segment 0 all fixed)");
+  if (num_control_points <= num_fixed) return Status::invalid("num_control_points must exceed num_fixed");
+  if (Status s = cost.validate(); !s) return s;
+  if (Status s = optimizer.validate(); !s) return s;
+  if (!(max_field_age_s >= 0.0)) return Status::invalid("max_field_age_s must be >= 0");
+  if (!(min_clearance_m >= 0.0) || !std::isfinite(min_clearance_m))
+    return Status::invalid("min_clearance_m must be >= 0");
+  if (check_samples_per_segment < 1 || check_samples_per_segment > 1000)
+    return Status::invalid("check_samples_per_segment must be in [1, 1000]");
+  if (!(check_horizon_s >= 0.0) || !std::isfinite(check_horizon_s))
+    return Status::invalid("check_horizon_s must be >= 0");
+  if (!(brake_deceleration_m_s2 > 0.0) || !std::isfinite(brake_deceleration_m_s2))
+    return Status::invalid("brake_deceleration_m_s2 must be > 0");
+  if (!(reset_distance_m > 0.0)) return Status::invalid("reset_distance_m must be > 0");
+  return Status::ok();
+}
+
+RecedingHorizonPlanner::RecedingHorizonPlanner(const PlannerOptions& options)
+    : options_(options),
+      cost_(WindowCost::create(options.order, options.dt_s, options.num_control_points, options.num_fixed,
+                               options.cost)
+                .value()),
+      window_(options.order, options.dt_s, 0.0, {}) {
+  const Status s = options.validate();
+  SCROLLGRID_CHECK(s.isOk(), s.message().c_str());
+}
+
+Status RecedingHorizonPlanner::setOptimizerOptions(const OptimizerOptions& optimizer) {
+  if (Status s = optimizer.validate(); !s) return s;
+  options_.optimizer = optimizer;
+  return Status::ok();
+}
+
+void RecedingHorizonPlanner::initialiseFrom(const VehicleState& state) {
+  // Control points on the line of constant velocity through the state: p(t) = position + velocity (t - t0)
+  // on segment 0 (at rest: all points at the position, as ewok starts).
+  const int k = options_.order;
+  const double centre = 0.5 * (k - 2);  // sum_m m B_m(0) for a uniform B-spline of order k
+  std::vector<Vector3> pts(options_.num_control_points);
+  for (int i = 0; i < options_.num_control_points; ++i) {
+    pts[i] = state.position_m + state.velocity_m_s * options_.dt_s * (i - centre);
+  }
+  window_ = UniformBspline(k, options_.dt_s, state.time_s, std::move(pts));
+  initialised_ = true;
+}
+
+void RecedingHorizonPlanner::commitFirstFree(std::vector<Vector3>* committed) {
+  committed->push_back(window_.controlPoint(options_.num_fixed));
+  window_.pushBack(window_.controlPoints().back());
+  window_.dropFront(1);
+}
+
+bool RecedingHorizonPlanner::fieldIsStale(const DistanceField& field, double time_s) const {
+  const double stamp = field.stampS();
+  if (std::isnan(stamp)) return !options_.accept_unstamped_field;
+  return std::abs(time_s - stamp) > options_.max_field_age_s;
+}
+
+ReferenceSample RecedingHorizonPlanner::endpointTarget(const GlobalReference& reference) const {
+  const double t_end = window_.endTimeS();
+  if (options_.endpoint_timing == EndpointTiming::kTime) return reference.sample(t_end);
+  const double t1 = firstFreeSegmentStartS();
+  const double tc = reference.closestTimeS(window_.evaluate(t1));
+  return reference.sample(tc + (t_end - t1));
+}
+
+std::vector<double> RecedingHorizonPlanner::currentFree() const {
+  std::vector<double> x(cost_.numVariables());
+  const auto& pts = window_.controlPoints();
+  WindowCost::packFree(std::span<const Vector3>(pts.data() + options_.num_fixed, cost_.numFree()), x.data());
+  return x;
+}
+
+double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts,
+                                                 const DistanceField& field) const {
+  const UniformBspline spline(options_.order, options_.dt_s, window_.startTimeS(), pts);
+  const int j1 = options_.num_fixed - options_.order + 1;
+  int j_end = spline.numSegments();
+  if (options_.check_horizon_s > 0.0) {
+    j_end =
+        std::min(j_end, j1 + static_cast<int>(std::ceil(options_.check_horizon_s / options_.dt_s - 1e-9)));
+  }
+  const int s = options_.check_samples_per_segment;
+  std::vector<Eigen::Vector3d> samples;
+  samples.reserve(static_cast<std::size_t>(j_end - j1) * s + 1);
+  for (int j = j1; j < j_end; ++j)
+    for (int i = 0; i < s; ++i) samples.push_back(spline.evaluateSegment(j, static_cast<double>(i) / s));
+  samples.push_back(spline.evaluateSegment(j_end - 1, 1.0));
+  std::vector<double> d(samples.size());
+  field.distancesAt(samples, d, {});
+  return *std::min_element(d.begin(), d.end());
+}
+
+Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const DistanceField& field,
+                                                const GlobalReference& reference) {
+  if (!std::isfinite(state.time_s)) return Status::invalid("tick: state time is not finite");
+  const bool state_ok = state.position_m.allFinite() && state.velocity_m_s.allFinite();
+  if (!initialised_ && !state_ok) return Status::invalid("tick: cannot start from a non-finite state");
+  if (initialised_ && state.time_s < last_time_s_) return Status::invalid("tick: time went backwards");
+  const auto started = std::chrono::steady_clock::now();
+  TickReport out;
+  if (!initialised_) {
+    initialiseFrom(state);
+    out.reset = true;
+  }
+  last_time_s_ = state.time_s;
+  const double dt = options_.dt_s;
+
+  // 1. Late tick: the vehicle has entered segments with free points; commit them as planned.
+  while (state.time_s >= window_.segmentStartS(1)) commitFirstFree(&out.committed_m);
+  // (An early tick's time precedes the window, whose start it cannot be compared with.)
+  if (state_ok && state.time_s >= window_.startTimeS() &&
+      (state.position_m - window_.evaluate(state.time_s)).norm() > options_.reset_distance_m) {
+    initialiseFrom(state);
+    out.reset = true;
+    out.committed_m.clear();
+  }
+  if (out.reset) {
+    out.committed_m.assign(window_.controlPoints().begin(),
+                           window_.controlPoints().begin() + options_.num_fixed);
+  }
+
+  // 2. Checks and optimisation.
+  cost_.setFixedPoints(std::span<const Vector3>(window_.controlPoints().data(), options_.num_fixed));
+  cost_.setEndpointTarget(endpointTarget(reference));
+  cost_.setField(&field);
+  FallbackReason reason = FallbackReason::kNone;
+  if (!state_ok) {
+    reason = FallbackReason::kInvalidState;
+  } else if (fieldIsStale(field, state.time_s)) {
+    reason = FallbackReason::kStaleField;
+  } else {
+    SolveOutput sol = solve(SolveInput{field, reference, state.time_s, started});
+    out.optimizer_outcome = sol.outcome;
+    out.evaluations = sol.evaluations;
+    out.candidates = sol.candidates;
+    if (sol.outcome == OptimizerOutcome::kFailed || static_cast<int>(sol.x.size()) != cost_.numVariables()) {
+      reason = FallbackReason::kOptimizerFailed;
+    } else {
+      std::vector<Vector3> pts = cost_.windowPoints(sol.x.data());
+      // 3. The safety check.
+      const double clearance = checkedClearanceM(pts, field);
+      if (clearance < options_.min_clearance_m && options_.brake_on_collision) {
+        reason = FallbackReason::kCollision;
+      } else {
+        out.collision_ignored = clearance < options_.min_clearance_m;
+        window_.controlPoints() = std::move(pts);
+        out.cost = sol.cost;
+        out.planned_min_clearance_m = clearance;
+      }
+    }
+  }
+  if (reason != FallbackReason::kNone) {
+    const std::vector<Vector3> brake =
+        brakingFreePoints(window_, options_.num_fixed, options_.brake_deceleration_m_s2);
+    std::copy(brake.begin(), brake.end(), window_.controlPoints().begin() + options_.num_fixed);
+    const std::vector<double> x = currentFree();
+    out.cost = CostBreakdown{};
+    (void)cost_.total(x.data(), nullptr, &out.cost);
+    out.planned_min_clearance_m = state_ok ? checkedClearanceM(window_.controlPoints(), field)
+                                           : std::numeric_limits<double>::quiet_NaN();
+  }
+  out.fallback = reason;
+  cost_.setField(nullptr);  // the field is only borrowed for the tick
+
+  // 4. Commit the first free point, unless the tick is more than dt/2 early.
+  if (state.time_s >= window_.startTimeS() - 0.5 * dt) commitFirstFree(&out.committed_m);
+  out.window = window_;
+  out.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  return out;
+}
+
+}  // namespace scrollgrid::planning

@@ -1,0 +1,146 @@
+// BM_EdtBatch/<grid>, BM_EdtIncremental/<grid> and BM_EdtQuery/<grid> on the four thesis grids (finest
+// 0.15 m), with the occupancy of the synthetic forest flight (3 m/s, 20 Hz, ranges up to 20 m).
+// Incremental: one camera frame of changes (its scroll and flipped cells) per iteration.
+// Query: the planner's pattern, 13 control points x 10 samples per segment, distance and gradient.
+
+#include <benchmark/benchmark.h>
+
+#include <array>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "scrollgrid/edt/multires_edt.h"
+#include "scrollgrid/occupancy/grid_specs.h"
+#include "scrollgrid/occupancy/occupancy_grid.h"
+#include "scrollgrid/sim/scenario.h"
+
+namespace scrollgrid {
+namespace {
+
+constexpr int kWarmupFrames = 20;
+constexpr int kTimedFrames = 60;
+
+const std::vector<sim::CameraFrame>& forestFrames() {
+  static const std::vector<sim::CameraFrame> frames = [] {
+    sim::StraightFlightParams p;
+    p.forest.seed = 7;
+    sim::StraightFlight flight = sim::StraightFlight::create(p).value();
+    std::vector<sim::CameraFrame> out;
+    for (int k = 0; k < kWarmupFrames + kTimedFrames; ++k) out.push_back(flight.frame(k));
+    return out;
+  }();
+  return frames;
+}
+
+occupancy::OccupancyGrid warmedGrid(const std::string& key) {
+  occupancy::OccupancyGrid g = occupancy::OccupancyGrid::create(occupancy::findThesisGrid(key)->options).value();
+  for (int k = 0; k < kWarmupFrames; ++k) {
+    const sim::CameraFrame& f = forestFrames()[k];
+    (void)g.scrollTo(f.body_position_m).value();
+    (void)g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value();
+  }
+  return g;
+}
+
+// The uniform grids run the baseline of REFERENCE.md (plain Felzenszwalb-Huttenlocher over every line,
+// sparse = false); BM_EdtBatchSparse/<uniform> shows them with our truncation skipping too.
+edt::MultiresEdt makeEdt(const occupancy::OccupancyGrid& g, bool incremental, bool sparse = true) {
+  edt::EdtOptions opt;
+  opt.incremental = incremental;
+  opt.sparse_batch = sparse;
+  return edt::MultiresEdt::create(g.geometry().config(), opt).value();
+}
+
+void BM_EdtBatch(benchmark::State& state, const std::string& key, bool sparse) {
+  const occupancy::OccupancyGrid g = warmedGrid(key);
+  edt::MultiresEdt sut = makeEdt(g, false, sparse);  // in place, one float grid
+  std::array<double, 3> pass_ms{};
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(sut.computeBatch(g).isOk());
+    for (int i = 0; i < 3; ++i) pass_ms[i] += sut.lastStats().pass_ms[i];
+  }
+  state.counters["bytes"] = static_cast<double>(sut.allocatedBytes());
+  state.counters["vertices"] = static_cast<double>(sut.lastStats().vertices);
+  const char* names[3] = {"z_ms", "x_ms", "y_ms"};
+  for (int i = 0; i < 3; ++i) {
+    state.counters[names[i]] = benchmark::Counter(pass_ms[i], benchmark::Counter::kAvgIterations);
+  }
+}
+
+void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
+  const auto& frames = forestFrames();
+  occupancy::OccupancyGrid g = warmedGrid(key);
+  edt::MultiresEdt sut = makeEdt(g, true);
+  (void)sut.computeBatch(g);
+  int k = kWarmupFrames;
+  long long vertices = 0, flips = 0;
+  std::array<double, 3> pass_ms{};
+  edt::MapDelta delta;
+  for (auto _ : state) {
+    state.PauseTiming();
+    if (k == static_cast<int>(frames.size())) {
+      g = warmedGrid(key);
+      (void)sut.computeBatch(g);
+      k = kWarmupFrames;
+    }
+    const sim::CameraFrame& f = frames[k++];
+    delta.clear();
+    delta.addScroll(g.scrollTo(f.body_position_m).value());
+    delta.addUpdate(g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value());
+    flips += static_cast<long long>(delta.changes.size());
+    state.ResumeTiming();
+    auto mask = sut.update(g, delta);
+    benchmark::DoNotOptimize(mask.isOk());
+    vertices += sut.lastStats().vertices;
+    for (int i = 0; i < 3; ++i) pass_ms[i] += sut.lastStats().pass_ms[i];
+  }
+  const char* names[3] = {"z_ms", "x_ms", "y_ms"};
+  for (int i = 0; i < 3; ++i) {
+    state.counters[names[i]] = benchmark::Counter(pass_ms[i], benchmark::Counter::kAvgIterations);
+  }
+  state.counters["flips"] = benchmark::Counter(static_cast<double>(flips), benchmark::Counter::kAvgIterations);
+  state.counters["vertices"] = benchmark::Counter(static_cast<double>(vertices), benchmark::Counter::kAvgIterations);
+  state.counters["bytes"] = static_cast<double>(sut.allocatedBytes());
+}
+
+// 13 control points, 10 samples per segment: 130 distance + gradient queries along the path ahead.
+void BM_EdtQuery(benchmark::State& state, const std::string& key) {
+  const occupancy::OccupancyGrid g = warmedGrid(key);
+  edt::MultiresEdt sut = makeEdt(g, false);
+  (void)sut.computeBatch(g);
+  const grid::Point3 start = forestFrames()[kWarmupFrames - 1].body_position_m;
+  std::vector<grid::Point3> pts;
+  for (int i = 0; i < 130; ++i) {
+    const double s = i / 129.0;
+    pts.push_back(start + grid::Point3(6.0 * s, 1.5 * std::sin(3.0 * s), 0.3 * std::cos(5.0 * s)));
+  }
+  std::vector<double> d(pts.size());
+  std::vector<Eigen::Vector3d> grad(pts.size());
+  for (auto _ : state) {
+    sut.distancesAt(pts, d, grad);
+    benchmark::DoNotOptimize(d.data());
+    benchmark::DoNotOptimize(grad.data());
+  }
+  state.counters["points"] = static_cast<double>(pts.size());
+}
+
+const int kRegistered = [] {
+  for (const occupancy::GridSpec& s : occupancy::thesisGrids()) {
+    const bool uniform = s.options.grid.num_levels == 1;
+    benchmark::RegisterBenchmark(("BM_EdtBatch/" + s.key).c_str(), BM_EdtBatch, s.key, !uniform)
+        ->Unit(benchmark::kMillisecond)->UseRealTime();
+    if (uniform) {
+      benchmark::RegisterBenchmark(("BM_EdtBatchSparse/" + s.key).c_str(), BM_EdtBatch, s.key, true)
+          ->Unit(benchmark::kMillisecond)->UseRealTime();
+    }
+    benchmark::RegisterBenchmark(("BM_EdtIncremental/" + s.key).c_str(), BM_EdtIncremental, s.key)
+        ->Unit(benchmark::kMillisecond)->UseRealTime();
+    benchmark::RegisterBenchmark(("BM_EdtQuery/" + s.key).c_str(), BM_EdtQuery, s.key)
+        ->Unit(benchmark::kMicrosecond)->UseRealTime();
+  }
+  return 0;
+}();
+
+}  // namespace
+}  // namespace scrollgrid

@@ -1,0 +1,69 @@
+// Simulator camera costs per frame: ray casting, rendering a stereo pair, SGBM, and the three modes.
+
+#include <benchmark/benchmark.h>
+
+#include "scrollgrid/sim/camera.h"
+#include "scrollgrid/sim/disparity_source.h"
+#include "scrollgrid/sim/mission.h"
+#include "scrollgrid/sim/sgbm.h"
+#include "scrollgrid/sim/stereo_renderer.h"
+
+namespace scrollgrid::sim {
+namespace {
+
+const Forest& benchForest() {
+  static const Forest forest = Forest::generate(ForestParams{}).value();  // 50 m, 0.1 trees/m^2
+  return forest;
+}
+
+// Views along the mission line, 2 m apart.
+Eigen::Isometry3d view(int k) {
+  static const Mission m = makeMission(benchForest(), {}).value();
+  Point3 p = m.start_m + Point3(2.0 * (k % 25), 0.0, 0.0);
+  while (benchForest().clearanceM(p) < 0.6) p.y() += 0.5;
+  return cameraPose(p, 0.0);
+}
+
+void BM_TrueDisparity160x120(benchmark::State& state) {
+  const occupancy::StereoCameraModel cam = thesisDisparityCamera();
+  int k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(trueDisparity(benchForest(), cam, view(k++)));
+}
+BENCHMARK(BM_TrueDisparity160x120)->Unit(benchmark::kMillisecond);
+
+void BM_RenderStereoPair(benchmark::State& state) {
+  StereoRenderParams p;
+  p.width_px = static_cast<int>(state.range(0));
+  StereoRenderer r = StereoRenderer::create(benchForest(), p).value();
+  int k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(view(k++)));
+}
+BENCHMARK(BM_RenderStereoPair)->Arg(376)->Arg(752)->Unit(benchmark::kMillisecond);
+
+void BM_SgbmMatch(benchmark::State& state) {
+  StereoRenderParams p;
+  p.width_px = static_cast<int>(state.range(0));
+  StereoRenderer r = StereoRenderer::create(benchForest(), p).value();
+  const StereoPair pair = r.render(view(3));
+  for (auto _ : state) benchmark::DoNotOptimize(sgbmDisparity(pair, SgbmParams{}));
+}
+BENCHMARK(BM_SgbmMatch)->Arg(376)->Arg(752)->Unit(benchmark::kMillisecond);
+
+void BM_DisparityMode(benchmark::State& state) {
+  DisparityCameraConfig cfg;
+  cfg.mode = static_cast<DisparityMode>(state.range(0));
+  cfg.sgbm_width_px = static_cast<int>(state.range(1));
+  std::unique_ptr<DisparitySource> src = makeDisparitySource(benchForest(), cfg).value();
+  int k = 0;
+  for (auto _ : state) benchmark::DoNotOptimize(src->render(view(k++)));
+  state.SetLabel(std::string(toString(cfg.mode)));
+}
+BENCHMARK(BM_DisparityMode)
+    ->Args({static_cast<int>(DisparityMode::kIdeal), 376})
+    ->Args({static_cast<int>(DisparityMode::kNoisy), 376})
+    ->Args({static_cast<int>(DisparityMode::kSgbm), 376})
+    ->Args({static_cast<int>(DisparityMode::kSgbm), 752})
+    ->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace scrollgrid::sim

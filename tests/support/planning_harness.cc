@@ -1,0 +1,114 @@
+#include "support/planning_harness.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "scrollgrid/base/check.h"
+
+namespace scrollgrid::test {
+namespace {
+
+constexpr double kClearanceStepS = 0.01;
+constexpr double kStuckTimeS = 5.0;
+constexpr double kRestSpeedMS = 0.05;
+
+double timeoutOf(const FlightParams& p) {
+  return p.timeout_s > 0.0 ? p.timeout_s : 3.0 * (p.goal_m - p.start_m).norm() / p.speed_m_s + 10.0;
+}
+
+// Runs the closed loop; calls before_tick(planner, state, map_centre) before every tick.
+template <class BeforeTick>
+FlightResult runFlight(planning::Planner& planner, const AnalyticField& map, const FlightParams& params,
+                       int max_ticks, BeforeTick&& before_tick) {
+  FlightResult out;
+  const AnalyticField truth = map.withTruncation(std::numeric_limits<double>::infinity(), true);
+  MapView view(map);
+  const double t0 = 0.0;
+  const planning::LineReference reference =
+      planning::LineReference::create(params.start_m, params.goal_m, params.speed_m_s, t0).value();
+  const double timeout = timeoutOf(params);
+  std::vector<planning::Vector3> executed;
+  int order = 6;
+  double dt = 0.5;
+  double rest_since = -1.0;
+  planning::VehicleState state{t0, params.start_m, Eigen::Vector3d::Zero()};
+  for (int n = 0; max_ticks < 0 || n < max_ticks; ++n) {
+    const double t = t0 + n * dt;
+    if (n > 0) {
+      const planning::UniformBspline spline(order, dt, t0, executed);
+      state = planning::VehicleState{t, spline.evaluate(t), spline.evaluate(t, 1)};
+    }
+    view.setWindow(state.position_m, params.map_half_extent_m);
+    view.setStampS(t);
+    before_tick(planner, state, state.position_m);
+    Result<planning::TickReport> r = planner.tick(state, view, reference);
+    SCROLLGRID_CHECK(r.isOk(), r.status().message().c_str());
+    planning::TickReport& rep = r.value();
+    ++out.ticks;
+    out.tick_times_s.push_back(rep.solve_time_s);
+    ++out.fallbacks[static_cast<int>(rep.fallback)];
+    if (rep.reset) {
+      ++out.resets;
+      if (n > 0) break;  // perfect tracking never diverges; a reset would break the flown spline
+      executed.clear();
+      order = rep.window.order();
+      dt = rep.window.dtS();
+    }
+    executed.insert(executed.end(), rep.committed_m.begin(), rep.committed_m.end());
+    if (params.keep_reports) out.reports.push_back(rep);
+    // The vehicle flies [t, t + dt] on the committed spline.
+    const planning::UniformBspline spline(order, dt, t0, executed);
+    const double clearance = planning::minClearanceM(spline, truth, t, t + dt, kClearanceStepS);
+    out.min_true_clearance_m = std::min(out.min_true_clearance_m, clearance);
+    if (clearance < params.robot_radius_m) {
+      out.collided = true;
+      out.flight_time_s = t + dt;
+      break;
+    }
+    const Eigen::Vector3d p_end = spline.evaluate(t + dt);
+    if ((p_end - params.goal_m).norm() <= params.goal_tolerance_m) {
+      out.reached = true;
+      out.flight_time_s = t + dt;
+      break;
+    }
+    if (spline.evaluate(t + dt, 1).norm() < kRestSpeedMS && t > 1.0) {
+      if (rest_since < 0.0) rest_since = t + dt;
+      if (t + dt - rest_since >= kStuckTimeS) {
+        out.stuck = true;
+        out.flight_time_s = t + dt;
+        break;
+      }
+    } else {
+      rest_since = -1.0;
+    }
+    if (t + dt >= timeout) {
+      out.flight_time_s = t + dt;
+      break;
+    }
+  }
+  out.executed = planning::UniformBspline(order, dt, t0, executed);
+  out.metrics =
+      planning::computeMetrics(out.executed, t0, std::max(t0, out.flight_time_s), &truth, kClearanceStepS);
+  return out;
+}
+
+}  // namespace
+
+FlightResult fly(planning::Planner& planner, const AnalyticField& map, const FlightParams& params) {
+  SCROLLGRID_CHECK(!planner.initialised(), "fly: the planner must be fresh");
+  return runFlight(planner, map, params, -1,
+                   [](planning::Planner&, const planning::VehicleState&, const Eigen::Vector3d&) {});
+}
+
+std::vector<TickSnapshot> recordTicks(const planning::Planner& fresh_planner, const AnalyticField& map,
+                                      const FlightParams& params, int max_ticks) {
+  std::vector<TickSnapshot> out;
+  std::unique_ptr<planning::Planner> planner = fresh_planner.clone();
+  (void)runFlight(*planner, map, params, max_ticks,
+                  [&](planning::Planner& p, const planning::VehicleState& s, const Eigen::Vector3d& c) {
+                    out.push_back(TickSnapshot{p.clone(), s, c});
+                  });
+  return out;
+}
+
+}  // namespace scrollgrid::test

@@ -25,6 +25,11 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 # Warnings and sanitizers for every target of the project (not for third-party code).
 add_library(scrollgrid_options INTERFACE)
 target_compile_options(scrollgrid_options INTERFACE -Wall -Wextra -Wpedantic)
+# g++ 12 reports -Wrestrict inside libstdc++'s std::string concatenation at -O2 (GCC bug 105329, a false
+# positive fixed in g++ 13); it is not about our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(scrollgrid_options INTERFACE -Wno-restrict)
+endif()
 if(SCROLLGRID_WERROR)
   target_compile_options(scrollgrid_options INTERFACE -Werror)
 endif()

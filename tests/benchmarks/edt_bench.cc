@@ -14,34 +14,12 @@
 #include "scrollgrid/occupancy/grid_specs.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"
 #include "scrollgrid/sim/scenario.h"
+#include "support/forest_flight.h"
 
 namespace scrollgrid {
 namespace {
 
-constexpr int kWarmupFrames = 20;
-constexpr int kTimedFrames = 60;
-
-const std::vector<sim::CameraFrame>& forestFrames() {
-  static const std::vector<sim::CameraFrame> frames = [] {
-    sim::StraightFlightParams p;
-    p.forest.seed = 7;
-    sim::StraightFlight flight = sim::StraightFlight::create(p).value();
-    std::vector<sim::CameraFrame> out;
-    for (int k = 0; k < kWarmupFrames + kTimedFrames; ++k) out.push_back(flight.frame(k));
-    return out;
-  }();
-  return frames;
-}
-
-occupancy::OccupancyGrid warmedGrid(const std::string& key) {
-  occupancy::OccupancyGrid g = occupancy::OccupancyGrid::create(occupancy::findThesisGrid(key)->options).value();
-  for (int k = 0; k < kWarmupFrames; ++k) {
-    const sim::CameraFrame& f = forestFrames()[k];
-    (void)g.scrollTo(f.body_position_m).value();
-    (void)g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value();
-  }
-  return g;
-}
+using test::kWarmupFrames;
 
 // The uniform grids run the baseline of REFERENCE.md (plain Felzenszwalb-Huttenlocher over every line,
 // sparse = false); BM_EdtBatchSparse/<uniform> shows them with our truncation skipping too.
@@ -53,7 +31,7 @@ edt::MultiresEdt makeEdt(const occupancy::OccupancyGrid& g, bool incremental, bo
 }
 
 void BM_EdtBatch(benchmark::State& state, const std::string& key, bool sparse) {
-  const occupancy::OccupancyGrid g = warmedGrid(key);
+  const occupancy::OccupancyGrid g = test::warmedForestGrid(key);
   edt::MultiresEdt sut = makeEdt(g, false, sparse);  // in place, one float grid
   std::array<double, 3> pass_ms{};
   for (auto _ : state) {
@@ -69,8 +47,8 @@ void BM_EdtBatch(benchmark::State& state, const std::string& key, bool sparse) {
 }
 
 void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
-  const auto& frames = forestFrames();
-  occupancy::OccupancyGrid g = warmedGrid(key);
+  const auto& frames = test::forestFlightFrames();
+  occupancy::OccupancyGrid g = test::warmedForestGrid(key);
   edt::MultiresEdt sut = makeEdt(g, true);
   (void)sut.computeBatch(g);
   int k = kWarmupFrames;
@@ -80,7 +58,7 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
   for (auto _ : state) {
     state.PauseTiming();
     if (k == static_cast<int>(frames.size())) {
-      g = warmedGrid(key);
+      g = test::warmedForestGrid(key);
       (void)sut.computeBatch(g);
       k = kWarmupFrames;
     }
@@ -106,10 +84,10 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
 
 // 13 control points, 10 samples per segment: 130 distance + gradient queries along the path ahead.
 void BM_EdtQuery(benchmark::State& state, const std::string& key) {
-  const occupancy::OccupancyGrid g = warmedGrid(key);
+  const occupancy::OccupancyGrid g = test::warmedForestGrid(key);
   edt::MultiresEdt sut = makeEdt(g, false);
   (void)sut.computeBatch(g);
-  const grid::Point3 start = forestFrames()[kWarmupFrames - 1].body_position_m;
+  const grid::Point3 start = test::forestFlightFrames()[kWarmupFrames - 1].body_position_m;
   std::vector<grid::Point3> pts;
   for (int i = 0; i < 130; ++i) {
     const double s = i / 129.0;

@@ -1,0 +1,29 @@
+#include "support/forest_flight.h"
+
+#include "scrollgrid/occupancy/grid_specs.h"
+
+namespace scrollgrid::test {
+
+const std::vector<sim::CameraFrame>& forestFlightFrames() {
+  static const std::vector<sim::CameraFrame> frames = [] {
+    sim::StraightFlightParams p;
+    p.forest.seed = 7;
+    const sim::StraightFlight flight = sim::StraightFlight::create(p).value();
+    std::vector<sim::CameraFrame> out;
+    for (int k = 0; k < kWarmupFrames + kTimedFrames; ++k) out.push_back(flight.frame(k));
+    return out;
+  }();
+  return frames;
+}
+
+occupancy::OccupancyGrid warmedForestGrid(const std::string& key) {
+  occupancy::OccupancyGrid g = occupancy::OccupancyGrid::create(occupancy::findThesisGrid(key)->options).value();
+  for (int k = 0; k < kWarmupFrames; ++k) {
+    const sim::CameraFrame& f = forestFlightFrames()[k];
+    (void)g.scrollTo(f.body_position_m).value();
+    (void)g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value();
+  }
+  return g;
+}
+
+}  // namespace scrollgrid::test

@@ -5,7 +5,7 @@
 // Until the EDT adapter exists these run on the analytic forest field of tests/support (exact distances,
 // truncated at 1 m), seen through each grid's outer extent around the vehicle (outside: the truncation
 // distance): uniform64 +-4.8 m, uniform256 and multires64L3 +-19.2 m, multires64x32L3 +-19.2 m in x, y and
-// +-9.6 m in z. The resolution of the grids is not modelled. The lead will switch them to the real distance
+// +-9.6 m in z. The resolution of the grids is not modelled; they are to run on the real distance
 // field of each grid.
 //
 // Counters: median_ms / p90_ms / max_ms of the tick itself (steady clock), evals (objective evaluations per

@@ -21,6 +21,20 @@ constexpr std::uint8_t kHitFlag = 2;  // a hit wins over a miss: flags only grow
 // Robot positions beyond this many finest cells from the origin are refused (int headroom for shifts).
 constexpr double kMaxAbsFineCells = 1 << 28;
 
+// Visits every cell of every level in the state layout: fn(k, i) with k the position in GridState::cells
+// (level-major, then grid order (gx * dy + gy) * dz + gz) and i its levelIndex in storage.
+template <class Fn>
+void forEachInStateOrder(const grid::Geometry& geometry, Fn&& fn) {
+  const Index3& d = geometry.dims();
+  std::size_t k = 0;
+  for (int l = 0; l < geometry.numLevels(); ++l) {
+    const Index3& o = geometry.offset(l);
+    for (int gx = 0; gx < d.x(); ++gx)
+      for (int gy = 0; gy < d.y(); ++gy)
+        for (int gz = 0; gz < d.z(); ++gz) fn(k++, geometry.levelIndex(l, Index3(o.x() + gx, o.y() + gy, o.z() + gz)));
+  }
+}
+
 std::string describe(const Index3& v) {
   std::ostringstream s;
   s << "(" << v.x() << ", " << v.y() << ", " << v.z() << ")";
@@ -366,14 +380,7 @@ GridState OccupancyGrid::exportState() const {
   s.config = geometry_.config();
   s.offsets = geometry_.offsets();
   s.cells.resize(geometry_.totalCells());
-  const Index3& d = geometry_.dims();
-  std::size_t k = 0;
-  for (int l = 0; l < geometry_.numLevels(); ++l) {
-    const Index3& o = geometry_.offset(l);
-    for (int gx = 0; gx < d.x(); ++gx)
-      for (int gy = 0; gy < d.y(); ++gy)
-        for (int gz = 0; gz < d.z(); ++gz) s.cells[k++] = value(l, Index3(o.x() + gx, o.y() + gy, o.z() + gz));
-  }
+  forEachInStateOrder(geometry_, [&](std::size_t k, std::size_t i) { s.cells[k] = cells_[i]; });
   return s;
 }
 
@@ -390,15 +397,7 @@ Status OccupancyGrid::importState(const GridState& s) {
   Result<Index3> c0 = centreOfOffsets(s.offsets);
   if (!c0) return Status::invalid("importState: " + c0.status().message());
   geometry_.setCentre(c0.value());
-  const Index3& d = geometry_.dims();
-  std::size_t k = 0;
-  for (int l = 0; l < geometry_.numLevels(); ++l) {
-    const Index3& o = geometry_.offset(l);
-    for (int gx = 0; gx < d.x(); ++gx)
-      for (int gy = 0; gy < d.y(); ++gy)
-        for (int gz = 0; gz < d.z(); ++gz)
-          cells_[geometry_.levelIndex(l, Index3(o.x() + gx, o.y() + gy, o.z() + gz))] = s.cells[k++];
-  }
+  forEachInStateOrder(geometry_, [&](std::size_t k, std::size_t i) { cells_[i] = s.cells[k]; });
   return Status::ok();
 }
 

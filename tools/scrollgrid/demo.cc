@@ -107,7 +107,10 @@ int runDemo(const DemoOptions& o) {
     if (k % o.print_every == 0 || k == o.frames - 1) {
       std::printf("%6d %8.2f %10.3f %10.3f %8d %8zu ", k, f.body_position_m.x(), scroll_ms.back(), update_ms.back(),
                   u.value().rays, u.value().flipped.size());
-      for (const LevelCounts& c : countActive(g)) std::printf("  L%lld/%lld/%lld", c.occupied, c.free, c.unknown);
+      const std::vector<LevelCounts> counts = countActive(g);
+      for (std::size_t l = 0; l < counts.size(); ++l) {
+        std::printf("  L%zu %lld/%lld/%lld", l, counts[l].occupied, counts[l].free, counts[l].unknown);
+      }
       std::printf("\n");
     }
   }

@@ -3,12 +3,12 @@
 // Incremental: one camera frame of changes (its scroll and flipped cells) per iteration.
 // Query: the planner's pattern, 13 control points x 10 samples per segment, distance and gradient.
 
-#include <benchmark/benchmark.h>
-
 #include <array>
 #include <map>
 #include <string>
 #include <vector>
+
+#include <benchmark/benchmark.h>
 
 #include "scrollgrid/edt/multires_edt.h"
 #include "scrollgrid/occupancy/grid_specs.h"
@@ -77,8 +77,10 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
   for (int i = 0; i < 3; ++i) {
     state.counters[names[i]] = benchmark::Counter(pass_ms[i], benchmark::Counter::kAvgIterations);
   }
-  state.counters["flips"] = benchmark::Counter(static_cast<double>(flips), benchmark::Counter::kAvgIterations);
-  state.counters["vertices"] = benchmark::Counter(static_cast<double>(vertices), benchmark::Counter::kAvgIterations);
+  state.counters["flips"] =
+      benchmark::Counter(static_cast<double>(flips), benchmark::Counter::kAvgIterations);
+  state.counters["vertices"] =
+      benchmark::Counter(static_cast<double>(vertices), benchmark::Counter::kAvgIterations);
   state.counters["bytes"] = static_cast<double>(sut.allocatedBytes());
 }
 
@@ -107,15 +109,19 @@ const int kRegistered = [] {
   for (const occupancy::GridSpec& s : occupancy::thesisGrids()) {
     const bool uniform = s.options.grid.num_levels == 1;
     benchmark::RegisterBenchmark(("BM_EdtBatch/" + s.key).c_str(), BM_EdtBatch, s.key, !uniform)
-        ->Unit(benchmark::kMillisecond)->UseRealTime();
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
     if (uniform) {
       benchmark::RegisterBenchmark(("BM_EdtBatchSparse/" + s.key).c_str(), BM_EdtBatch, s.key, true)
-          ->Unit(benchmark::kMillisecond)->UseRealTime();
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
     }
     benchmark::RegisterBenchmark(("BM_EdtIncremental/" + s.key).c_str(), BM_EdtIncremental, s.key)
-        ->Unit(benchmark::kMillisecond)->UseRealTime();
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
     benchmark::RegisterBenchmark(("BM_EdtQuery/" + s.key).c_str(), BM_EdtQuery, s.key)
-        ->Unit(benchmark::kMicrosecond)->UseRealTime();
+        ->Unit(benchmark::kMicrosecond)
+        ->UseRealTime();
   }
   return 0;
 }();

@@ -1,11 +1,11 @@
 // BM_Scroll/<grid> and BM_OccupancyUpdate/<grid>: one 160x120 disparity frame of a synthetic forest flight
 // (ranges up to 20 m, 3 m/s, 20 Hz) on the four grids of the thesis, finest cell 0.15 m.
 
-#include <benchmark/benchmark.h>
-
 #include <map>
 #include <string>
 #include <vector>
+
+#include <benchmark/benchmark.h>
 
 #include "scrollgrid/occupancy/grid_specs.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"
@@ -31,7 +31,8 @@ void BM_OccupancyUpdate(benchmark::State& state, const std::string& key) {
     const sim::CameraFrame& f = frames[k++];
     (void)g.scrollTo(f.body_position_m).value();
     state.ResumeTiming();
-    const occupancy::UpdateReport r = g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value();
+    const occupancy::UpdateReport r =
+        g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value();
     rays += r.rays;
     benchmark::DoNotOptimize(r.cells_updated);
   }
@@ -51,9 +52,11 @@ void BM_Scroll(benchmark::State& state, const std::string& key) {
 const int kRegistered = [] {
   for (const occupancy::GridSpec& s : occupancy::thesisGrids()) {
     benchmark::RegisterBenchmark(("BM_Scroll/" + s.key).c_str(), BM_Scroll, s.key)
-        ->Unit(benchmark::kMillisecond)->UseRealTime();
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
     benchmark::RegisterBenchmark(("BM_OccupancyUpdate/" + s.key).c_str(), BM_OccupancyUpdate, s.key)
-        ->Unit(benchmark::kMillisecond)->UseRealTime();
+        ->Unit(benchmark::kMillisecond)
+        ->UseRealTime();
   }
   return 0;
 }();

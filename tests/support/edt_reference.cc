@@ -5,7 +5,8 @@
 
 namespace scrollgrid::test {
 
-EdtReference bruteForceEdt(const occupancy::OccupancyGrid& grid, double truncation_m, bool unknown_is_obstacle) {
+EdtReference bruteForceEdt(const occupancy::OccupancyGrid& grid, double truncation_m,
+                           bool unknown_is_obstacle) {
   const grid::Geometry& g = grid.geometry();
   EdtReference ref;
   ref.geometry = &g;
@@ -13,7 +14,8 @@ EdtReference bruteForceEdt(const occupancy::OccupancyGrid& grid, double truncati
   std::vector<grid::Point3> sites;
   forEachActiveCell(g, [&](int l, const grid::Index3& v) {
     const occupancy::CellState s = grid.state(l, v);
-    if (s == occupancy::CellState::kOccupied || (unknown_is_obstacle && s == occupancy::CellState::kUnknown)) {
+    if (s == occupancy::CellState::kOccupied ||
+        (unknown_is_obstacle && s == occupancy::CellState::kUnknown)) {
       sites.push_back(g.cellCentreM(l, v));
     }
   });

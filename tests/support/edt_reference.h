@@ -13,11 +13,14 @@ struct EdtReference {
   const grid::Geometry* geometry = nullptr;  // of the grid it was computed from (must outlive this)
   std::vector<double> distance_m;            // levelIndex layout; NaN at cells that are not active
 
-  double at(int level, const grid::Index3& cell) const { return distance_m[geometry->levelIndex(level, cell)]; }
+  double at(int level, const grid::Index3& cell) const {
+    return distance_m[geometry->levelIndex(level, cell)];
+  }
 };
 
 // Obstacles are occupied cells, and unknown ones too when unknown_is_obstacle.
-EdtReference bruteForceEdt(const occupancy::OccupancyGrid& grid, double truncation_m, bool unknown_is_obstacle = false);
+EdtReference bruteForceEdt(const occupancy::OccupancyGrid& grid, double truncation_m,
+                           bool unknown_is_obstacle = false);
 
 // Every active cell (level, world coordinate) of the geometry, level by level.
 template <class Fn>

@@ -17,7 +17,8 @@ const std::vector<sim::CameraFrame>& forestFlightFrames() {
 }
 
 occupancy::OccupancyGrid warmedForestGrid(const std::string& key) {
-  occupancy::OccupancyGrid g = occupancy::OccupancyGrid::create(occupancy::findThesisGrid(key)->options).value();
+  occupancy::OccupancyGrid g =
+      occupancy::OccupancyGrid::create(occupancy::findThesisGrid(key)->options).value();
   for (int k = 0; k < kWarmupFrames; ++k) {
     const sim::CameraFrame& f = forestFlightFrames()[k];
     (void)g.scrollTo(f.body_position_m).value();

@@ -211,8 +211,8 @@ std::string describeMismatches(const NaiveGridModel& model, const occupancy::Occ
   bool offsets_differ = false;
   for (int l = 0; l < model.numLevels(); ++l) {
     if (g.offset(l) != model.offset(l)) {
-      out << "level " << l << " offset differs: grid " << str(g.offset(l)) << " model " << str(model.offset(l))
-          << "\n";
+      out << "level " << l << " offset differs: grid " << str(g.offset(l)) << " model "
+          << str(model.offset(l)) << "\n";
       offsets_differ = true;
     }
   }
@@ -224,8 +224,9 @@ std::string describeMismatches(const NaiveGridModel& model, const occupancy::Occ
       const std::uint8_t actual = grid.value(l, v);
       if (actual == expected) return;
       if (mismatches < max_reports) {
-        out << "level " << l << " cell " << str(v) << (model.isFullyCovered(l, v) ? " (occluded)" : " (active)")
-            << ": grid " << static_cast<int>(actual) << " model " << static_cast<int>(expected) << "\n";
+        out << "level " << l << " cell " << str(v)
+            << (model.isFullyCovered(l, v) ? " (occluded)" : " (active)") << ": grid "
+            << static_cast<int>(actual) << " model " << static_cast<int>(expected) << "\n";
       }
       ++mismatches;
     });

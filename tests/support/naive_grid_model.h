@@ -62,7 +62,9 @@ class NaiveGridModel {
   // Window and coverage tests by plain comparisons on the current offsets.
   bool isInside(int level, const Index3& cell) const;
   bool isFullyCovered(int level, const Index3& cell) const;  // all 8 children inside level-1
-  bool isActive(int level, const Index3& cell) const { return isInside(level, cell) && !isFullyCovered(level, cell); }
+  bool isActive(int level, const Index3& cell) const {
+    return isInside(level, cell) && !isFullyCovered(level, cell);
+  }
   // The finest level whose window contains the finest cell v0, or -1 outside the outer window.
   int ownerLevel(const Index3& v0) const;
 
@@ -76,7 +78,8 @@ class NaiveGridModel {
   // Visits every cell of the level's window: fn(const Index3& cell, std::uint8_t value).
   template <class Fn>
   void forEachCell(int level, Fn&& fn) const {
-    for (const auto& [key, v] : levels_[static_cast<std::size_t>(level)]) fn(Index3(key[0], key[1], key[2]), v);
+    for (const auto& [key, v] : levels_[static_cast<std::size_t>(level)])
+      fn(Index3(key[0], key[1], key[2]), v);
   }
 
  private:

@@ -1,12 +1,14 @@
 #pragma once
 // Subcommands of build/bin/scrollgrid, one file each.
 
-#include <CLI/CLI.hpp>
 #include <functional>
+
+#include <CLI/CLI.hpp>
 
 namespace scrollgrid::tools {
 
-// Each registers its subcommand on app and sets *run to the function that executes it (returns the exit code).
+// Each registers its subcommand on app and sets *run to the function that executes it (returns the exit
+// code).
 void addMemoryCommand(CLI::App& app, std::function<int()>* run);
 void addDemoCommand(CLI::App& app, std::function<int()>* run);
 

@@ -1,7 +1,8 @@
 // build/bin/scrollgrid: the user-facing command line of ScrollGrid.
 
-#include <CLI/CLI.hpp>
 #include <functional>
+
+#include <CLI/CLI.hpp>
 
 #include "commands.h"
 

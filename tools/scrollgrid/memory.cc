@@ -49,23 +49,26 @@ int runMemory(bool json) {
     std::printf("{");
     for (std::size_t i = 0; i < rows.size(); ++i) {
       const Row& r = rows[i];
-      std::printf("%s\"%s\": {\"model_mb\": %.3f, \"allocated_mb\": %.3f, \"occupancy_allocated_mb\": %.3f, "
-                  "\"edt_allocated_mb\": %.3f}",
-                  i ? ", " : "", r.key.c_str(), r.model_mb, r.occupancy_mb + r.edt_mb, r.occupancy_mb, r.edt_mb);
+      std::printf(
+          "%s\"%s\": {\"model_mb\": %.3f, \"allocated_mb\": %.3f, \"occupancy_allocated_mb\": %.3f, "
+          "\"edt_allocated_mb\": %.3f}",
+          i ? ", " : "", r.key.c_str(), r.model_mb, r.occupancy_mb + r.edt_mb, r.occupancy_mb, r.edt_mb);
     }
     std::printf("}\n");
     return 0;
   }
   const double base = rows.front().model_mb;
   std::printf("Table 5.1: memory (MB = 10^6 bytes)\n");
-  std::printf("%-18s %10s %8s %14s %12s %8s\n", "grid", "model MB", "factor", "allocated MB", "occupancy", "EDT");
+  std::printf("%-18s %10s %8s %14s %12s %8s\n", "grid", "model MB", "factor", "allocated MB", "occupancy",
+              "EDT");
   for (const Row& r : rows) {
     std::printf("%-18s %10.3f %7.1fx %14.3f %12.3f %8.3f\n", r.label.c_str(), r.model_mb, r.model_mb / base,
                 r.occupancy_mb + r.edt_mb, r.occupancy_mb, r.edt_mb);
   }
   std::printf("model: uint8 occupancy + uint8 flag + three float EDT grids per cell (thesis sec. 5.2)\n");
-  std::printf("allocated: our occupancy grid (cells, flags, update scratch) plus the incremental EDT (distance\n"
-              "grids and scan scratch), as created for each grid\n");
+  std::printf(
+      "allocated: our occupancy grid (cells, flags, update scratch) plus the incremental EDT (distance\n"
+      "grids and scan scratch), as created for each grid\n");
   return 0;
 }
 

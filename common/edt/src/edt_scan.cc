@@ -68,7 +68,8 @@ void MultiresEdt::buildTemplates() {
         Index3 cell(0, 0, 0);
         cell[a] = e.v;
         t.level[i] = static_cast<std::int8_t>(e.level);
-        t.a_mem[i] = static_cast<std::uint32_t>(static_cast<std::size_t>(e.level) * g.cellsPerLevel() + g.wrapIndex(cell));
+        t.a_mem[i] = static_cast<std::uint32_t>(static_cast<std::size_t>(e.level) * g.cellsPerLevel() +
+                                                g.wrapIndex(cell));
         t.a_grid[i] = static_cast<std::uint32_t>(e.v - g.offset(e.level)[a]);
         t.a_coarse[i] = e.v >> (top - e.level);
         t.pos_m[i] = static_cast<double>(e.key - outer_lo2) * half_cell_m;
@@ -85,8 +86,10 @@ void MultiresEdt::buildTemplates() {
       // Output ranges (docs/EDT.md, "Sharing").
       const double trunc_m = options_.truncation_m, eps = 1e-7;
       auto window = [&](int j, double* lo, double* hi) {
-        *lo = static_cast<double>((static_cast<long long>(g.offset(j)[a]) << j) * 2 - outer_lo2) * half_cell_m;
-        *hi = static_cast<double>((static_cast<long long>(g.offset(j)[a] + d[a]) << j) * 2 - outer_lo2) * half_cell_m;
+        *lo =
+            static_cast<double>((static_cast<long long>(g.offset(j)[a]) << j) * 2 - outer_lo2) * half_cell_m;
+        *hi = static_cast<double>((static_cast<long long>(g.offset(j)[a] + d[a]) << j) * 2 - outer_lo2) *
+              half_cell_m;
       };
       auto first = [&](auto pred) {
         return static_cast<int>(std::partition_point(t.pos_m.begin(), t.pos_m.end(), pred) - t.pos_m.begin());
@@ -173,7 +176,9 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
   struct Timer {
     double* ms;
     std::chrono::steady_clock::time_point t0;
-    ~Timer() { *ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count(); }
+    ~Timer() {
+      *ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
   } timer{&stats_.pass_ms[pass], t0};
   for (int gb = o[b]; gb < o[b] + d[b]; ++gb) {
     // Batch x and y passes work on a local copy of the row with the scan axis contiguous; a sparse
@@ -302,8 +307,8 @@ void MultiresEdt::copyRow(int pass, int gb, const float* from, float* to, bool t
 }
 
 void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a0, int a1,
-                                  const std::uint8_t* occupancy, const float* in, float* out, std::uint8_t* next,
-                                  bool compare, bool local) {
+                                  const std::uint8_t* occupancy, const float* in, float* out,
+                                  std::uint8_t* next, bool compare, bool local) {
   const grid::Geometry& g = geometry_;
   const int a = kScanAxis[pass];
   const int top = g.coarsestLevel();

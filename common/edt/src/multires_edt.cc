@@ -90,7 +90,8 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
     std::size_t nodes = 0;
     for (int j = 0; j <= top; ++j) {
       const long long side = 1LL << (top - j);
-      nodes += static_cast<std::size_t>(std::min<long long>(side, d[bc[0]]) * std::min<long long>(side, d[bc[1]]));
+      nodes +=
+          static_cast<std::size_t>(std::min<long long>(side, d[bc[0]]) * std::min<long long>(side, d[bc[1]]));
     }
     max_nodes = std::max(max_nodes, nodes);
     max_lines = std::max(max_lines, nodes);
@@ -104,13 +105,15 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
     for (int j = 0; j <= top; ++j) {
       local_offset_[pass][j] = static_cast<std::uint32_t>(off);
       const long long rows = std::min<long long>(1LL << (top - j), d[cb[pass]]);
-      off += static_cast<std::size_t>(rows) * static_cast<std::size_t>(d[cc[pass]]) * static_cast<std::size_t>(d[scan[pass]]);
+      off += static_cast<std::size_t>(rows) * static_cast<std::size_t>(d[cc[pass]]) *
+             static_cast<std::size_t>(d[scan[pass]]);
     }
     max_local = std::max(max_local, off);
   }
   local_.assign(max_local, trunc_sq_m2_);
   lines_.reserve(max_lines);
-  const std::size_t max_vertices = static_cast<std::size_t>(g.numLevels()) * static_cast<std::size_t>(max_d) + 2;
+  const std::size_t max_vertices =
+      static_cast<std::size_t>(g.numLevels()) * static_cast<std::size_t>(max_d) + 2;
   env_pos_.resize(max_vertices);
   env_f_.resize(max_vertices);
   env_z_.resize(max_vertices + 1);
@@ -160,7 +163,8 @@ Status MultiresEdt::computeBatch(const occupancy::OccupancyGrid& grid) {
   if (options_.sparse_batch) {
     // Everything starts at T^2; only blocks within T of an obstacle (then of a finite distance) along
     // the scan axis are scanned. In place when there is one grid.
-    for (std::vector<float>* v : {&dist_sq_, &dz_sq_, &dzx_sq_}) std::fill(v->begin(), v->end(), trunc_sq_m2_);
+    for (std::vector<float>* v : {&dist_sq_, &dz_sq_, &dzx_sq_})
+      std::fill(v->begin(), v->end(), trunc_sq_m2_);
     for (auto& ind : indicator_) std::fill(ind.begin(), ind.end(), 0);
     markObstacleBlocks(occ);
     sparse_batch_run_ = true;
@@ -266,7 +270,8 @@ Result<ChangeMask> MultiresEdt::update(const occupancy::OccupancyGrid& grid, con
   std::size_t k = 0;
   for (int x = 0; x < d.x(); ++x)
     for (int y = 0; y < d.y(); ++y)
-      for (int z = 0; z < d.z(); ++z, ++k) mask.blocks[k] = blocks_[g.wrapIndex(g.cellAtGrid(top, Index3(x, y, z)))];
+      for (int z = 0; z < d.z(); ++z, ++k)
+        mask.blocks[k] = blocks_[g.wrapIndex(g.cellAtGrid(top, Index3(x, y, z)))];
   return mask;
 }
 
@@ -286,12 +291,14 @@ DistanceState MultiresEdt::exportState() const {
     for (int x = 0; x < d.x(); ++x)
       for (int y = 0; y < d.y(); ++y)
         for (int z = 0; z < d.z(); ++z, ++k)
-          s.distances_m[k] = std::sqrt(dist_sq_[geometry_.levelIndex(l, geometry_.cellAtGrid(l, Index3(x, y, z)))]);
+          s.distances_m[k] =
+              std::sqrt(dist_sq_[geometry_.levelIndex(l, geometry_.cellAtGrid(l, Index3(x, y, z)))]);
   return s;
 }
 
 Status MultiresEdt::importState(const DistanceState& state) {
-  if (!sameConfig(state.config, geometry_.config())) return Status::invalid("edt import: configuration differs");
+  if (!sameConfig(state.config, geometry_.config()))
+    return Status::invalid("edt import: configuration differs");
   if (state.distances_m.size() != geometry_.totalCells()) return Status::invalid("edt import: wrong size");
   if (state.truncation_m != options_.truncation_m) return Status::invalid("edt import: truncation differs");
   const grid::LevelOffsets expected = geometry_.offsetsFor(state.offsets[0] + geometry_.dims() / 2);
@@ -299,7 +306,8 @@ Status MultiresEdt::importState(const DistanceState& state) {
     return Status::invalid("edt import: offsets are not centred");
   }
   for (float v : state.distances_m) {
-    if (!std::isfinite(v) || v < 0.0f) return Status::invalid("edt import: a distance is negative or not finite");
+    if (!std::isfinite(v) || v < 0.0f)
+      return Status::invalid("edt import: a distance is negative or not finite");
   }
   adoptGeometry(state.offsets);
   const Index3& d = geometry_.dims();
@@ -317,10 +325,12 @@ Status MultiresEdt::importState(const DistanceState& state) {
 }
 
 std::size_t MultiresEdt::allocatedBytes() const {
-  std::size_t n = (dist_sq_.capacity() + dz_sq_.capacity() + dzx_sq_.capacity() + slab_.capacity() + local_.capacity()) *
-                  sizeof(float);
+  std::size_t n =
+      (dist_sq_.capacity() + dz_sq_.capacity() + dzx_sq_.capacity() + slab_.capacity() + local_.capacity()) *
+      sizeof(float);
   n += (env_pos_.capacity() + env_f_.capacity() + env_z_.capacity() + l1_fw_.capacity()) * sizeof(double);
-  n += env_v_.capacity() * sizeof(int) + lines_.capacity() * sizeof(Line) + changed_a_.capacity() + marks_.capacity();
+  n += env_v_.capacity() * sizeof(int) + lines_.capacity() * sizeof(Line) + changed_a_.capacity() +
+       marks_.capacity();
   for (const auto& ind : indicator_) n += ind.capacity();
   n += blocks_.capacity() + dirty_.capacity();
   for (const auto& per_pass : templates_) {

@@ -53,13 +53,13 @@ void fh1d(float* data, int n, std::size_t stride, double cell_m, float cap, std:
 
 }  // namespace
 
-Status MultiresEdt::ewokUpdate(const occupancy::OccupancyGrid& grid, std::span<const occupancy::CellChange> flipped,
-                               EwokVariant variant) {
+Status MultiresEdt::ewokUpdate(const occupancy::OccupancyGrid& grid,
+                               std::span<const occupancy::CellChange> flipped, EwokVariant variant) {
   const grid::Geometry& g = geometry_;
   if (g.numLevels() != 1) return Status::invalid("edt: ewokUpdate is for the one-level baseline");
   if (!initialised_) return computeBatch(grid);
-  if (grid.geometry().config().dims_cells != g.dims() || grid.geometry().config().finest_cell_m != g.finestCellM() ||
-      grid.geometry().offset(0) != g.offset(0)) {
+  if (grid.geometry().config().dims_cells != g.dims() ||
+      grid.geometry().config().finest_cell_m != g.finestCellM() || grid.geometry().offset(0) != g.offset(0)) {
     return Status::invalid("edt: ewokUpdate needs the same, unscrolled grid; use update");
   }
   if (flipped.empty()) return Status::ok();
@@ -74,8 +74,10 @@ Status MultiresEdt::ewokUpdate(const occupancy::OccupancyGrid& grid, std::span<c
   const grid::Box window = grid::windowBox(g.offset(0), g.dims());
   const grid::Box out_box =
       grid::Box{Index3(lo.array() - grow), Index3(hi.array() + grow + 1)}.intersect(window);
-  const int margin = variant == EwokVariant::kCorrect ? static_cast<int>(std::ceil(options_.truncation_m / r - 1e-9)) : 0;
-  const grid::Box in_box = grid::Box{Index3(out_box.lo.array() - margin), Index3(out_box.hi.array() + margin)}.intersect(window);
+  const int margin =
+      variant == EwokVariant::kCorrect ? static_cast<int>(std::ceil(options_.truncation_m / r - 1e-9)) : 0;
+  const grid::Box in_box =
+      grid::Box{Index3(out_box.lo.array() - margin), Index3(out_box.hi.array() + margin)}.intersect(window);
   if (out_box.empty()) return Status::ok();
   const Index3 n = in_box.hi - in_box.lo;
   std::vector<float> box(static_cast<std::size_t>(n.x()) * n.y() * n.z());
@@ -93,7 +95,8 @@ Status MultiresEdt::ewokUpdate(const occupancy::OccupancyGrid& grid, std::span<c
   for (int x = 0; x < n.x(); ++x)  // z
     for (int y = 0; y < n.y(); ++y) fh1d(&at(x, y, 0), n.z(), 1, r, trunc_sq_m2_, pos, f, zs, env);
   for (int x = 0; x < n.x(); ++x)  // y
-    for (int z = 0; z < n.z(); ++z) fh1d(&at(x, 0, z), n.y(), static_cast<std::size_t>(n.z()), r, trunc_sq_m2_, pos, f, zs, env);
+    for (int z = 0; z < n.z(); ++z)
+      fh1d(&at(x, 0, z), n.y(), static_cast<std::size_t>(n.z()), r, trunc_sq_m2_, pos, f, zs, env);
   for (int y = 0; y < n.y(); ++y)  // x
     for (int z = 0; z < n.z(); ++z)
       fh1d(&at(0, y, z), n.x(), static_cast<std::size_t>(n.y()) * n.z(), r, trunc_sq_m2_, pos, f, zs, env);

@@ -16,8 +16,8 @@ std::string GridConfig::invalidReason() const {
     for (int a = 0; a < 3; ++a) {
       const int d = dims_cells[a];
       if (d < kMinDimCells || d > kMaxDimCells || !std::has_single_bit(static_cast<unsigned>(d))) {
-        why << "dims_cells[" << a << "] must be a power of two in [" << kMinDimCells << ", "
-            << kMaxDimCells << "], got " << d;
+        why << "dims_cells[" << a << "] must be a power of two in [" << kMinDimCells << ", " << kMaxDimCells
+            << "], got " << d;
         break;
       }
     }
@@ -26,7 +26,8 @@ std::string GridConfig::invalidReason() const {
   // d * 2^(L-1) fine cells; keep a wide margin for positions up to about 10^6 cells.
   if (why.str().empty()) {
     const long long span = static_cast<long long>(dims_cells.maxCoeff()) << (num_levels - 1);
-    const long long cells = static_cast<long long>(dims_cells.x()) * dims_cells.y() * dims_cells.z() * num_levels;
+    const long long cells =
+        static_cast<long long>(dims_cells.x()) * dims_cells.y() * dims_cells.z() * num_levels;
     if (span > (1LL << 20)) {
       why << "grid too large: the outer window spans " << span << " fine cells";
     } else if (cells > (1LL << 30)) {

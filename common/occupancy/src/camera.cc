@@ -31,11 +31,12 @@ Status StereoCameraModel::validate() const {
 
 Status DisparityFrame::validate() const {
   if (Status s = camera.validate(); !s) return s;
-  const std::size_t expected = static_cast<std::size_t>(camera.width_px) * static_cast<std::size_t>(camera.height_px);
+  const std::size_t expected =
+      static_cast<std::size_t>(camera.width_px) * static_cast<std::size_t>(camera.height_px);
   if (disparity_px.size() != expected) {
     std::ostringstream why;
-    why << "disparity image has " << disparity_px.size() << " pixels, the camera model says " << camera.width_px
-        << "x" << camera.height_px << " = " << expected;
+    why << "disparity image has " << disparity_px.size() << " pixels, the camera model says "
+        << camera.width_px << "x" << camera.height_px << " = " << expected;
     return Status::invalid(why.str());
   }
   if (!world_T_camera.matrix().allFinite()) return Status::invalid("camera pose is not finite");

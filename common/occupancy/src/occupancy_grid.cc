@@ -31,7 +31,8 @@ void forEachInStateOrder(const grid::Geometry& geometry, Fn&& fn) {
     const Index3& o = geometry.offset(l);
     for (int gx = 0; gx < d.x(); ++gx)
       for (int gy = 0; gy < d.y(); ++gy)
-        for (int gz = 0; gz < d.z(); ++gz) fn(k++, geometry.levelIndex(l, Index3(o.x() + gx, o.y() + gy, o.z() + gz)));
+        for (int gz = 0; gz < d.z(); ++gz)
+          fn(k++, geometry.levelIndex(l, Index3(o.x() + gx, o.y() + gy, o.z() + gz)));
   }
 }
 
@@ -55,7 +56,8 @@ OccupancyGridOptions OccupancyGridOptions::uniformBaseline(int dim_cells, double
   return o;
 }
 
-OccupancyGridOptions OccupancyGridOptions::multires(const Index3& dims_cells, int num_levels, double finest_cell_m) {
+OccupancyGridOptions OccupancyGridOptions::multires(const Index3& dims_cells, int num_levels,
+                                                    double finest_cell_m) {
   OccupancyGridOptions o;
   o.grid.num_levels = num_levels;
   o.grid.dims_cells = dims_cells;
@@ -69,7 +71,8 @@ Status OccupancyGridOptions::validate() const {
   if (Status s = params.validate(); !s) return s;
   if (grid.num_levels > 1 && (params.free_below != kUnknown || params.occupied_above != kUnknown)) {
     return Status::invalid(
-        "occupancy params: a multiresolution grid needs the state thresholds at 128 (eq. 3.6 keeps states only "
+        "occupancy params: a multiresolution grid needs the state thresholds at 128 (eq. 3.6 keeps states "
+        "only "
         "there)");
   }
   return Status::ok();
@@ -111,8 +114,8 @@ Result<ScrollReport> OccupancyGrid::scrollTo(const Point3& robot_position_m) {
   const Point3 cells = robot_position_m * geometry_.finestCellInv();
   if (cells.cwiseAbs().maxCoeff() > kMaxAbsFineCells) {
     std::ostringstream why;
-    why << "scroll: robot position (" << robot_position_m.transpose() << ") m is beyond the representable range of "
-        << kMaxAbsFineCells * geometry_.finestCellM() << " m";
+    why << "scroll: robot position (" << robot_position_m.transpose()
+        << ") m is beyond the representable range of " << kMaxAbsFineCells * geometry_.finestCellM() << " m";
     return Status::invalid(why.str());
   }
   return scrollToCentre(grid::fineCellOf(robot_position_m, geometry_.finestCellInv()));
@@ -171,9 +174,8 @@ ScrollReport OccupancyGrid::scrollToCentre(const Index3& c0) {
   auto newWindow = [&](int l) { return windowBox(new_o[l], d); };
 
   // Coarsest level: its leaving cells leave the map; entering cells start unknown.
-  grid::forEachCellInDifference(newWindow(top), windowBox(old_o[top], d), [&](const Index3& v) {
-    cells_[geometry_.levelIndex(top, v)] = kUnknown;
-  });
+  grid::forEachCellInDifference(newWindow(top), windowBox(old_o[top], d),
+                                [&](const Index3& v) { cells_[geometry_.levelIndex(top, v)] = kUnknown; });
 
   for (int l = top - 1; l >= 0; --l) {
     const Box old_window = windowBox(old_o[l], d);
@@ -202,15 +204,16 @@ ScrollReport OccupancyGrid::scrollToCentre(const Index3& c0) {
     // Coarse-to-fine (eq. 3.6) for the cells entering level l. Their parents are inside level l+1 (nesting)
     // and active before the clearing below, because a child of theirs was outside the old window l.
     grid::forEachCellInDifference(new_window, old_window, [&](const Index3& v) {
-      cells_[geometry_.levelIndex(l, v)] = coarseToFine(cells_[geometry_.levelIndex(l + 1, grid::parentOf(v))]);
+      cells_[geometry_.levelIndex(l, v)] =
+          coarseToFine(cells_[geometry_.levelIndex(l + 1, grid::parentOf(v))]);
     });
   }
 
   // Coarse cells that the new finer window covers entirely, and the old one did not, are cleared to 0.
   for (int l = 1; l <= top; ++l) {
-    grid::forEachCellInDifference(coveredBox(new_o[l - 1], d), coveredBox(old_o[l - 1], d), [&](const Index3& v) {
-      cells_[geometry_.levelIndex(l, v)] = kOccludedValue;
-    });
+    grid::forEachCellInDifference(
+        coveredBox(new_o[l - 1], d), coveredBox(old_o[l - 1], d),
+        [&](const Index3& v) { cells_[geometry_.levelIndex(l, v)] = kOccludedValue; });
   }
   // A state change recorded on a cell that is now occluded is not a change of the map.
   std::erase_if(report.state_changes, [&](const CellChange& c) {
@@ -242,7 +245,8 @@ void OccupancyGrid::castOne(const Point3& origin_m, const Point3& end_m, UpdateR
       touched_.push_back(static_cast<std::uint32_t>(i));
     }
   };
-  const bool end_inside = castRay(geometry_, options_.caster, origin_m, end_m, markMiss, &end_level, &end_cell);
+  const bool end_inside =
+      castRay(geometry_, options_.caster, origin_m, end_m, markMiss, &end_level, &end_cell);
   if (end_inside) markHit(end_level, end_cell);
   ++report->rays;
 }
@@ -261,10 +265,11 @@ void OccupancyGrid::applyMarks(UpdateReport* report) {
       // Invert the circular index: the world cell is o + ((wrapped - o) & (d - 1)) per axis.
       const int level = static_cast<int>(i / n);
       const std::size_t w = i % n;
-      const Index3 wrapped(static_cast<int>(w >> (shift_y + shift_z)), static_cast<int>((w >> shift_z) & mask.y()),
-                           static_cast<int>(w & mask.z()));
+      const Index3 wrapped(static_cast<int>(w >> (shift_y + shift_z)),
+                           static_cast<int>((w >> shift_z) & mask.y()), static_cast<int>(w & mask.z()));
       const Index3& o = geometry_.offset(level);
-      const Index3 cell(o.x() + ((wrapped.x() - o.x()) & mask.x()), o.y() + ((wrapped.y() - o.y()) & mask.y()),
+      const Index3 cell(o.x() + ((wrapped.x() - o.x()) & mask.x()),
+                        o.y() + ((wrapped.y() - o.y()) & mask.y()),
                         o.z() + ((wrapped.z() - o.z()) & mask.z()));
       report->flipped.push_back({static_cast<std::int8_t>(level), cell, v});
     }
@@ -329,7 +334,8 @@ Result<UpdateReport> OccupancyGrid::integrateDisparity(const DisparityFrame& fra
   return report;
 }
 
-Result<UpdateReport> OccupancyGrid::integratePoints(const Point3& sensor_origin_m, std::span<const Point3> points_m) {
+Result<UpdateReport> OccupancyGrid::integratePoints(const Point3& sensor_origin_m,
+                                                    std::span<const Point3> points_m) {
   if (!sensor_origin_m.allFinite()) return Status::invalid("point update: sensor origin is not finite");
   if (!geometry_.isInside(0, geometry_.cellOf(0, sensor_origin_m))) {
     return Status::invalid("point update: the sensor is outside the finest level; scroll the grid first");
@@ -369,7 +375,8 @@ Status OccupancyGrid::setValue(int level, const Index3& cell, std::uint8_t value
     return Status::invalid("setValue: level " + std::to_string(level) + " out of range");
   }
   if (!geometry_.isActive(level, cell)) {
-    return Status::invalid("setValue: cell " + describe(cell) + " is not active at level " + std::to_string(level));
+    return Status::invalid("setValue: cell " + describe(cell) + " is not active at level " +
+                           std::to_string(level));
   }
   cells_[geometry_.levelIndex(level, cell)] = value;
   return Status::ok();

@@ -28,7 +28,8 @@ Eigen::Isometry3d cameraPoseFromBody(const Eigen::Isometry3d& world_T_body, doub
 Eigen::Isometry3d cameraPose(const Point3& body_position_m, double body_yaw_rad, double pitch_down_rad,
                              double forward_offset_m) {
   const Eigen::Matrix3d body_R_optical = bodyRotationOptical();
-  const Eigen::Matrix3d pitch = Eigen::AngleAxisd(pitch_down_rad, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d pitch =
+      Eigen::AngleAxisd(pitch_down_rad, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const Eigen::Matrix3d yaw = Eigen::AngleAxisd(body_yaw_rad, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
   t.linear() = yaw * pitch * body_R_optical;
@@ -45,7 +46,8 @@ std::vector<float> renderIdealDisparity(const Forest& forest, const occupancy::S
   const double fb = camera.focal_px * camera.baseline_m;
   for (int v = 0; v < camera.height_px; ++v) {
     for (int u = 0; u < camera.width_px; ++u) {
-      const Eigen::Vector3d ray((u - camera.cx_px) / camera.focal_px, (v - camera.cy_px) / camera.focal_px, 1.0);
+      const Eigen::Vector3d ray((u - camera.cx_px) / camera.focal_px, (v - camera.cy_px) / camera.focal_px,
+                                1.0);
       const double norm = ray.norm();
       const std::optional<double> t = forest.raycast(origin, r * (ray / norm), max_range_m);
       if (!t || *t <= 0.0) continue;

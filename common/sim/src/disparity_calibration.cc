@@ -148,20 +148,23 @@ std::string DisparityComparison::table() const {
   std::string out;
   char line[320];
   std::snprintf(line, sizeof line, "%-12s %9s %6s %7s %7s %6s %6s %6s  %s\n", "class", "pixels", "share",
-                "invalid", "bias", "sigma", "gross", "fatten", "gross error px (too_near: / max, no_truth: px) q5..q95");
+                "invalid", "bias", "sigma", "gross", "fatten",
+                "gross error px (too_near: / max, no_truth: px) q5..q95");
   out += line;
   for (int c = 0; c < kNumPixelClasses; ++c) {
     const ClassErrorStats& s = by_class_[c];
     const ClassErrorModel m = summarise(s, static_cast<PixelClass>(c));
-    std::snprintf(line, sizeof line, "%-12s %9lld %6.3f %7.3f %7.3f %6.3f %6.3f %6.3f  %.2f/%.2f/%.2f/%.2f/%.2f\n",
+    std::snprintf(line, sizeof line,
+                  "%-12s %9lld %6.3f %7.3f %7.3f %6.3f %6.3f %6.3f  %.2f/%.2f/%.2f/%.2f/%.2f\n",
                   std::string(toString(static_cast<PixelClass>(c))).c_str(), s.pixels,
-                  total ? double(s.pixels) / total : 0.0, m.invalid, m.bias_px, m.sigma_px, m.outlier, m.fatten,
-                  m.gross.q[0], m.gross.q[1], m.gross.q[2], m.gross.q[3], m.gross.q[4]);
+                  total ? double(s.pixels) / total : 0.0, m.invalid, m.bias_px, m.sigma_px, m.outlier,
+                  m.fatten, m.gross.q[0], m.gross.q[1], m.gross.q[2], m.gross.q[3], m.gross.q[4]);
     out += line;
   }
-  std::snprintf(line, sizeof line,
-                "frames %lld: invalid in FOV %.3f, mean |e| %.3f px, |e| > 1 px %.4f, spurious (no truth) %.3f\n",
-                frames_, invalidFractionInFov(), meanAbsErrorPx(), grossErrorFraction(), spuriousFraction());
+  std::snprintf(
+      line, sizeof line,
+      "frames %lld: invalid in FOV %.3f, mean |e| %.3f px, |e| > 1 px %.4f, spurious (no truth) %.3f\n",
+      frames_, invalidFractionInFov(), meanAbsErrorPx(), grossErrorFraction(), spuriousFraction());
   out += line;
   return out;
 }
@@ -170,7 +173,8 @@ NoisyDisparityParams fitNoisyParams(const DisparityComparison& sgbm, const Pixel
   NoisyDisparityParams p;
   p.classes = classes;
   for (int c = 0; c < kNumPixelClasses; ++c) {
-    p.model[static_cast<std::size_t>(c)] = summarise(sgbm.of(static_cast<PixelClass>(c)), static_cast<PixelClass>(c));
+    p.model[static_cast<std::size_t>(c)] =
+        summarise(sgbm.of(static_cast<PixelClass>(c)), static_cast<PixelClass>(c));
   }
   return p;
 }
@@ -187,7 +191,9 @@ Status CalibrationParams::validate() const {
 Result<CalibrationResult> calibrateNoisyModel(const CalibrationParams& params) {
   if (Status s = params.validate(); !s) return s;
   using Clock = std::chrono::steady_clock;
-  auto ms = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
+  auto ms = [](Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  };
   CalibrationResult r;
   std::mt19937_64 rng(params.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -270,9 +276,10 @@ std::string presetSource(const NoisyDisparityParams& p) {
   char line[256];
   for (int c = 0; c < kNumPixelClasses; ++c) {
     const ClassErrorModel& m = p.model[static_cast<std::size_t>(c)];
-    std::snprintf(line, sizeof line, "      {%.4f, %.4f, %.4f, %.4f, %.4f, {{%.3f, %.3f, %.3f, %.3f, %.3f}}},  // %s\n",
-                  m.invalid, m.bias_px, m.sigma_px, m.outlier, m.fatten, m.gross.q[0], m.gross.q[1], m.gross.q[2],
-                  m.gross.q[3], m.gross.q[4], std::string(toString(static_cast<PixelClass>(c))).c_str());
+    std::snprintf(
+        line, sizeof line, "      {%.4f, %.4f, %.4f, %.4f, %.4f, {{%.3f, %.3f, %.3f, %.3f, %.3f}}},  // %s\n",
+        m.invalid, m.bias_px, m.sigma_px, m.outlier, m.fatten, m.gross.q[0], m.gross.q[1], m.gross.q[2],
+        m.gross.q[3], m.gross.q[4], std::string(toString(static_cast<PixelClass>(c))).c_str());
     out += line;
   }
   return out;
@@ -283,24 +290,25 @@ NoisyDisparityParams NoisyDisparityParams::calibrated(int sgbm_width_px) {
   // within 2 m of the mission line, >= 0.6 m from trees), SGBM at the given render width: docs/SIMULATOR.md.
   // Per class: invalid, bias px, core sigma px, gross share, fattening share, gross quantiles.
   static const std::array<ClassErrorModel, kNumPixelClasses> kFit752 = {{
-      {1.0000, 0.0000, 0.0000, 0.0000, 0.0000, {{0.000, 0.000, 0.000, 0.000, 0.000}}},  // outside_fov
-      {1.0000, 0.0000, 0.0000, 0.0000, 0.0000, {{0.000, 0.000, 0.000, 0.000, 0.000}}},  // left_border
-      {0.3498, 0.0000, 0.0000, 0.0000, 0.0000, {{0.426, 0.798, 1.090, 1.516, 2.633}}},  // no_truth
-      {0.5511, 0.0000, 0.0000, 1.0000, 0.0000, {{0.142, 0.720, 0.930, 0.984, 0.984}}},  // too_near
-      {0.6768, 1.7360, 1.1495, 0.0945, 0.6146, {{5.316, 5.809, 6.823, 8.231, 10.201}}},  // occluded
+      {1.0000, 0.0000, 0.0000, 0.0000, 0.0000, {{0.000, 0.000, 0.000, 0.000, 0.000}}},     // outside_fov
+      {1.0000, 0.0000, 0.0000, 0.0000, 0.0000, {{0.000, 0.000, 0.000, 0.000, 0.000}}},     // left_border
+      {0.3498, 0.0000, 0.0000, 0.0000, 0.0000, {{0.426, 0.798, 1.090, 1.516, 2.633}}},     // no_truth
+      {0.5511, 0.0000, 0.0000, 1.0000, 0.0000, {{0.142, 0.720, 0.930, 0.984, 0.984}}},     // too_near
+      {0.6768, 1.7360, 1.1495, 0.0945, 0.6146, {{5.316, 5.809, 6.823, 8.231, 10.201}}},    // occluded
       {0.0716, 0.0110, 0.1261, 0.2280, 0.7284, {{-2.266, -0.776, -0.419, 0.705, 2.648}}},  // edge
       {0.0071, -0.0143, 0.0604, 0.0723, 0.0000, {{-0.418, -0.250, 0.225, 0.335, 0.653}}},  // interior
   }};
   static const std::array<ClassErrorModel, kNumPixelClasses> kFit376 = {{
-      {1.0000, 0.0000, 0.0000, 0.0000, 0.0000, {{0.000, 0.000, 0.000, 0.000, 0.000}}},  // outside_fov
+      {1.0000, 0.0000, 0.0000, 0.0000, 0.0000, {{0.000, 0.000, 0.000, 0.000, 0.000}}},      // outside_fov
       {0.9370, -0.1169, 0.2209, 0.0980, 0.0000, {{-7.595, -1.371, -0.797, 0.965, 3.262}}},  // left_border
-      {0.1828, 0.0000, 0.0000, 0.0000, 0.0000, {{0.426, 0.851, 1.277, 1.822, 3.045}}},  // no_truth
-      {0.3638, 0.0000, 0.0000, 1.0000, 0.0000, {{0.125, 0.457, 0.843, 0.969, 0.969}}},  // too_near
-      {0.4779, 1.8805, 1.3807, 0.0806, 0.6452, {{6.197, 6.819, 7.649, 8.484, 9.752}}},  // occluded
-      {0.0506, 0.0295, 0.3157, 0.1585, 0.7209, {{-3.580, -1.395, 1.069, 1.784, 3.952}}},  // edge
-      {0.0078, -0.0210, 0.1162, 0.0791, 0.0000, {{-0.753, -0.431, 0.398, 0.608, 1.216}}},  // interior
+      {0.1828, 0.0000, 0.0000, 0.0000, 0.0000, {{0.426, 0.851, 1.277, 1.822, 3.045}}},      // no_truth
+      {0.3638, 0.0000, 0.0000, 1.0000, 0.0000, {{0.125, 0.457, 0.843, 0.969, 0.969}}},      // too_near
+      {0.4779, 1.8805, 1.3807, 0.0806, 0.6452, {{6.197, 6.819, 7.649, 8.484, 9.752}}},      // occluded
+      {0.0506, 0.0295, 0.3157, 0.1585, 0.7209, {{-3.580, -1.395, 1.069, 1.784, 3.952}}},    // edge
+      {0.0078, -0.0210, 0.1162, 0.0791, 0.0000, {{-0.753, -0.431, 0.398, 0.608, 1.216}}},   // interior
   }};
-  SCROLLGRID_CHECK(sgbm_width_px == 752 || sgbm_width_px == 376, "presets exist for render widths 752 and 376");
+  SCROLLGRID_CHECK(sgbm_width_px == 752 || sgbm_width_px == 376,
+                   "presets exist for render widths 752 and 376");
   NoisyDisparityParams p;
   p.model = sgbm_width_px == 752 ? kFit752 : kFit376;
   return p;

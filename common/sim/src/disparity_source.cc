@@ -29,9 +29,12 @@ void maskOutsideFov(std::vector<float>& d, const occupancy::StereoCameraModel& c
 
 std::string_view toString(DisparityMode mode) {
   switch (mode) {
-    case DisparityMode::kIdeal: return "ideal";
-    case DisparityMode::kSgbm: return "sgbm";
-    case DisparityMode::kNoisy: return "noisy";
+    case DisparityMode::kIdeal:
+      return "ideal";
+    case DisparityMode::kSgbm:
+      return "sgbm";
+    case DisparityMode::kNoisy:
+      return "noisy";
   }
   return "?";
 }
@@ -45,13 +48,20 @@ Result<DisparityMode> parseDisparityMode(std::string_view name) {
 
 std::string_view toString(PixelClass c) {
   switch (c) {
-    case PixelClass::kOutsideFov: return "outside_fov";
-    case PixelClass::kLeftBorder: return "left_border";
-    case PixelClass::kNoTruth: return "no_truth";
-    case PixelClass::kTooNear: return "too_near";
-    case PixelClass::kOccluded: return "occluded";
-    case PixelClass::kEdge: return "edge";
-    case PixelClass::kInterior: return "interior";
+    case PixelClass::kOutsideFov:
+      return "outside_fov";
+    case PixelClass::kLeftBorder:
+      return "left_border";
+    case PixelClass::kNoTruth:
+      return "no_truth";
+    case PixelClass::kTooNear:
+      return "too_near";
+    case PixelClass::kOccluded:
+      return "occluded";
+    case PixelClass::kEdge:
+      return "edge";
+    case PixelClass::kInterior:
+      return "interior";
   }
   return "?";
 }
@@ -65,7 +75,8 @@ bool insideSensorFov(const occupancy::StereoCameraModel& camera, int u, int v) {
   return x >= -0.5 && x <= ViSensor::kWidthPx - 0.5 && y >= -0.5 && y <= ViSensor::kHeightPx - 0.5;
 }
 
-std::vector<PixelClass> classifyPixels(std::span<const float> truth, const occupancy::StereoCameraModel& camera,
+std::vector<PixelClass> classifyPixels(std::span<const float> truth,
+                                       const occupancy::StereoCameraModel& camera,
                                        const PixelClassParams& params) {
   const int w = camera.width_px, h = camera.height_px;
   SCROLLGRID_CHECK(truth.size() == static_cast<std::size_t>(w) * h, "truth size does not match the camera");
@@ -124,11 +135,14 @@ double Quantiles5::sample(double u) const {
 Status NoisyDisparityParams::validate() const {
   for (int c = 0; c < kNumPixelClasses; ++c) {
     const ClassErrorModel& m = model[static_cast<std::size_t>(c)];
-    bool ok = m.invalid >= 0.0 && m.invalid <= 1.0 && m.outlier >= 0.0 && m.outlier <= 1.0 && m.fatten >= 0.0 &&
-              m.fatten <= 1.0 && std::isfinite(m.bias_px) && std::isfinite(m.sigma_px) && m.sigma_px >= 0.0;
-    for (int i = 0; i < 5; ++i) ok = ok && std::isfinite(m.gross.q[i]) && (i == 0 || m.gross.q[i] >= m.gross.q[i - 1]);
+    bool ok = m.invalid >= 0.0 && m.invalid <= 1.0 && m.outlier >= 0.0 && m.outlier <= 1.0 &&
+              m.fatten >= 0.0 && m.fatten <= 1.0 && std::isfinite(m.bias_px) && std::isfinite(m.sigma_px) &&
+              m.sigma_px >= 0.0;
+    for (int i = 0; i < 5; ++i)
+      ok = ok && std::isfinite(m.gross.q[i]) && (i == 0 || m.gross.q[i] >= m.gross.q[i - 1]);
     if (!ok) {
-      return Status::invalid("noisy disparity params: class " + std::string(toString(static_cast<PixelClass>(c))) +
+      return Status::invalid("noisy disparity params: class " +
+                             std::string(toString(static_cast<PixelClass>(c))) +
                              " needs probabilities in [0, 1], sigma >= 0 and increasing finite quantiles");
     }
   }
@@ -179,7 +193,8 @@ StereoRenderParams withWidth(StereoRenderParams p, int width_px, std::uint64_t s
 }  // namespace
 
 SgbmDisparitySource::SgbmDisparitySource(const Forest& forest, const DisparityCameraConfig& config)
-    : renderer_(StereoRenderer::create(forest, withWidth(config.render, config.sgbm_width_px, config.seed)).value()),
+    : renderer_(StereoRenderer::create(forest, withWidth(config.render, config.sgbm_width_px, config.seed))
+                    .value()),
       sgbm_(config.sgbm),
       min_valid_fraction_(config.downsample_min_valid_fraction),
       mask_(config.mask_outside_sensor_fov) {
@@ -254,8 +269,8 @@ std::vector<float> NoisyDisparitySource::corrupt(std::span<const float> truth) {
       const ClassErrorModel& m = params_.of(c);
       if (c == PixelClass::kOutsideFov || !(c == PixelClass::kNoTruth || std::isfinite(truth[i]))) continue;
       if (unit(rng_) < m.invalid) continue;
-      // The fitted invalid share already holds every way SGBM loses a pixel (including values it reports out of
-      // range), so a draw out of range is drawn again rather than dropped.
+      // The fitted invalid share already holds every way SGBM loses a pixel (including values it reports out
+      // of range), so a draw out of range is drawn again rather than dropped.
       double d = 0.0;
       for (int attempt = 0; attempt < 8; ++attempt) {
         d = draw(u, v, c, truth, unit, gauss);

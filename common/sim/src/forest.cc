@@ -137,7 +137,8 @@ std::optional<RayHit> hitCrown(const Tree& tr, const Point3& o, const Point3& d,
   } else if (best->from_a) {
     const Eigen::Vector2d rel = oc + best->t * dxy;
     const double rho = rel.norm();
-    const Eigen::Vector2d radial = rho > 1e-12 ? Eigen::Vector2d(rel / rho) : Eigen::Vector2d(-dxy.normalized());
+    const Eigen::Vector2d radial =
+        rho > 1e-12 ? Eigen::Vector2d(rel / rho) : Eigen::Vector2d(-dxy.normalized());
     h.normal = Point3(radial.x(), radial.y(), k).normalized();
   } else {
     h.normal = Point3(0.0, 0.0, d.z() < 0.0 ? 1.0 : -1.0);  // the base disc (or the apex point)
@@ -215,7 +216,8 @@ double Tree::radiusAtHeightM(double z_m) const {
 
 Status ForestParams::validate() const {
   std::ostringstream why;
-  if (!std::isfinite(side_m) || side_m <= 0.0 || side_m > 1e4) why << "side_m must be in (0, 1e4], got " << side_m;
+  if (!std::isfinite(side_m) || side_m <= 0.0 || side_m > 1e4)
+    why << "side_m must be in (0, 1e4], got " << side_m;
   else if (!std::isfinite(density_per_m2) || density_per_m2 < 0.0 || density_per_m2 > 2.0)
     why << "density_per_m2 must be in [0, 2], got " << density_per_m2;
   else if (!(min_scale > 0.0 && min_scale <= max_scale && max_scale <= 10.0))
@@ -288,15 +290,20 @@ void Forest::buildIndex() {
   for (std::size_t i = 0; i < trees_.size(); ++i) {
     const Tree& t = trees_[i];
     const double reach = std::max(t.trunk_radius_m, t.crown_radius_m);
-    const int x0 = std::clamp(static_cast<int>(std::floor((t.position_m.x() - reach - lo.x()) / cell_m_)), 0, cells_x_ - 1);
-    const int x1 = std::clamp(static_cast<int>(std::floor((t.position_m.x() + reach - lo.x()) / cell_m_)), 0, cells_x_ - 1);
-    const int y0 = std::clamp(static_cast<int>(std::floor((t.position_m.y() - reach - lo.y()) / cell_m_)), 0, cells_y_ - 1);
-    const int y1 = std::clamp(static_cast<int>(std::floor((t.position_m.y() + reach - lo.y()) / cell_m_)), 0, cells_y_ - 1);
+    const int x0 = std::clamp(static_cast<int>(std::floor((t.position_m.x() - reach - lo.x()) / cell_m_)), 0,
+                              cells_x_ - 1);
+    const int x1 = std::clamp(static_cast<int>(std::floor((t.position_m.x() + reach - lo.x()) / cell_m_)), 0,
+                              cells_x_ - 1);
+    const int y0 = std::clamp(static_cast<int>(std::floor((t.position_m.y() - reach - lo.y()) / cell_m_)), 0,
+                              cells_y_ - 1);
+    const int y1 = std::clamp(static_cast<int>(std::floor((t.position_m.y() + reach - lo.y()) / cell_m_)), 0,
+                              cells_y_ - 1);
     for (int ix = x0; ix <= x1; ++ix) {
       for (int iy = y0; iy <= y1; ++iy) {
         // Keep only cells the disc overlaps (closest point of the cell to the centre within reach).
         const Eigen::Vector2d cmin = lo + cell_m_ * Eigen::Vector2d(ix, iy);
-        const Eigen::Vector2d closest = t.position_m.cwiseMax(cmin).cwiseMin(cmin + Eigen::Vector2d::Constant(cell_m_));
+        const Eigen::Vector2d closest =
+            t.position_m.cwiseMax(cmin).cwiseMin(cmin + Eigen::Vector2d::Constant(cell_m_));
         if ((closest - t.position_m).squaredNorm() > reach * reach * (1.0 + 1e-9) + 1e-12) continue;
         lists[static_cast<std::size_t>(iy) * cells_x_ + ix].push_back(static_cast<std::uint32_t>(i));
       }
@@ -383,8 +390,8 @@ std::optional<RayHit> Forest::raycastHit(const Point3& o, const Point3& d, doubl
       t_delta[a] = t_next[a] = kInf;
     }
   }
-  // A tree spans several cells: test it once per ray (mailbox). Per thread, so const queries stay thread-safe;
-  // the stamp is unique per call, so forests can share the buffer.
+  // A tree spans several cells: test it once per ray (mailbox). Per thread, so const queries stay
+  // thread-safe; the stamp is unique per call, so forests can share the buffer.
   thread_local std::vector<std::uint64_t> tested;
   thread_local std::uint64_t stamp = 0;
   if (tested.size() < trees_.size()) tested.resize(trees_.size(), 0);

@@ -8,11 +8,14 @@ namespace scrollgrid::sim {
 
 Status MissionParams::validate() const {
   std::ostringstream why;
-  if (!(std::isfinite(altitude_m) && altitude_m > 0.0)) why << "altitude_m must be positive, got " << altitude_m;
-  else if (!(std::isfinite(margin_m) && margin_m >= 0.0)) why << "margin_m must be >= 0, got " << margin_m;
+  if (!(std::isfinite(altitude_m) && altitude_m > 0.0))
+    why << "altitude_m must be positive, got " << altitude_m;
+  else if (!(std::isfinite(margin_m) && margin_m >= 0.0))
+    why << "margin_m must be >= 0, got " << margin_m;
   else if (!(std::isfinite(min_clearance_m) && min_clearance_m >= 0.0))
     why << "min_clearance_m must be >= 0, got " << min_clearance_m;
-  else if (y_m && !std::isfinite(*y_m)) why << "y_m must be finite";
+  else if (y_m && !std::isfinite(*y_m))
+    why << "y_m must be finite";
   else if (!(lateral_lo >= 0.0 && lateral_lo <= lateral_hi && lateral_hi <= 1.0))
     why << "need 0 <= lateral_lo <= lateral_hi <= 1";
   else if (!(std::isfinite(search_step_m) && search_step_m > 0.0))

@@ -9,9 +9,12 @@ namespace scrollgrid::sim {
 
 Status RunMonitorParams::validate() const {
   std::ostringstream why;
-  if (!(std::isfinite(robot_radius_m) && robot_radius_m >= 0.0)) why << "robot_radius_m must be >= 0";
-  else if (!(std::isfinite(goal_tolerance_m) && goal_tolerance_m > 0.0)) why << "goal_tolerance_m must be positive";
-  else if (!(std::isfinite(v_max_m_s) && v_max_m_s > 0.0)) why << "v_max_m_s must be positive";
+  if (!(std::isfinite(robot_radius_m) && robot_radius_m >= 0.0))
+    why << "robot_radius_m must be >= 0";
+  else if (!(std::isfinite(goal_tolerance_m) && goal_tolerance_m > 0.0))
+    why << "goal_tolerance_m must be positive";
+  else if (!(std::isfinite(v_max_m_s) && v_max_m_s > 0.0))
+    why << "v_max_m_s must be positive";
   else if (!(std::isfinite(timeout_factor) && timeout_factor > 0.0 && std::isfinite(timeout_slack_s) &&
              timeout_slack_s >= 0.0))
     why << "timeout_factor must be positive and timeout_slack_s >= 0";
@@ -26,15 +29,20 @@ Status RunMonitorParams::validate() const {
 
 std::string_view toString(RunOutcome outcome) {
   switch (outcome) {
-    case RunOutcome::kInProgress: return "in_progress";
-    case RunOutcome::kSuccess: return "success";
-    case RunOutcome::kCollision: return "collision";
-    case RunOutcome::kTimeout: return "timeout";
+    case RunOutcome::kInProgress:
+      return "in_progress";
+    case RunOutcome::kSuccess:
+      return "success";
+    case RunOutcome::kCollision:
+      return "collision";
+    case RunOutcome::kTimeout:
+      return "timeout";
   }
   return "?";
 }
 
-Result<RunMonitor> RunMonitor::create(const Forest& forest, const Mission& mission, const RunMonitorParams& params) {
+Result<RunMonitor> RunMonitor::create(const Forest& forest, const Mission& mission,
+                                      const RunMonitorParams& params) {
   if (Status s = params.validate(); !s) return s;
   if (!(mission.start_m.allFinite() && mission.goal_m.allFinite()))
     return Status::invalid("run monitor: start and goal must be finite");
@@ -113,7 +121,8 @@ RunOutcome RunMonitor::add(const Odometry& odom) {
   }
   // Closest approach to the goal on the segment.
   const Point3 ab = p - a;
-  const double u = ab.squaredNorm() > 0.0 ? std::clamp((mission_.goal_m - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 1.0;
+  const double u =
+      ab.squaredNorm() > 0.0 ? std::clamp((mission_.goal_m - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0) : 1.0;
   const double goal_dist = (a + u * ab - mission_.goal_m).norm();
   metrics_.min_goal_distance_m = std::min(metrics_.min_goal_distance_m, goal_dist);
 

@@ -3,9 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
+
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
-#include <sstream>
 
 namespace scrollgrid::sim {
 
@@ -15,9 +16,12 @@ Status SgbmParams::validate() const {
     why << "num_disparities must be 0 (derived) or a multiple of 16 up to 256, got " << num_disparities;
   else if (block_size < 1 || block_size % 2 == 0 || block_size > 21)
     why << "block_size must be odd in [1, 21], got " << block_size;
-  else if (uniqueness_ratio < 0 || uniqueness_ratio > 100) why << "uniqueness_ratio must be in [0, 100]";
-  else if (speckle_window_size < 0 || speckle_range_px < 0) why << "speckle parameters must be >= 0";
-  else if (pre_filter_cap < 1 || pre_filter_cap > 63) why << "pre_filter_cap must be in [1, 63]";
+  else if (uniqueness_ratio < 0 || uniqueness_ratio > 100)
+    why << "uniqueness_ratio must be in [0, 100]";
+  else if (speckle_window_size < 0 || speckle_range_px < 0)
+    why << "speckle parameters must be >= 0";
+  else if (pre_filter_cap < 1 || pre_filter_cap > 63)
+    why << "pre_filter_cap must be in [1, 63]";
   const std::string s = why.str();
   return s.empty() ? Status::ok() : Status::invalid("sgbm params: " + s);
 }
@@ -30,18 +34,19 @@ int SgbmParams::numDisparitiesFor(int width_px) const {
 
 std::vector<float> sgbmDisparity(const StereoPair& pair, const SgbmParams& params) {
   SCROLLGRID_CHECK(params.validate().isOk(), "invalid SGBM parameters");
-  SCROLLGRID_CHECK(pair.left.width_px == pair.right.width_px && pair.left.height_px == pair.right.height_px &&
-                       pair.left.pixels.size() == static_cast<std::size_t>(pair.left.width_px) * pair.left.height_px &&
-                       pair.right.pixels.size() == pair.left.pixels.size(),
-                   "stereo pair images must have the same size");
+  SCROLLGRID_CHECK(
+      pair.left.width_px == pair.right.width_px && pair.left.height_px == pair.right.height_px &&
+          pair.left.pixels.size() == static_cast<std::size_t>(pair.left.width_px) * pair.left.height_px &&
+          pair.right.pixels.size() == pair.left.pixels.size(),
+      "stereo pair images must have the same size");
   const int w = pair.left.width_px, h = pair.left.height_px;
   const int n = params.numDisparitiesFor(w);
   const int bs = params.block_size;
   if (params.single_thread && cv::getNumThreads() != 1) cv::setNumThreads(1);
   cv::Ptr<cv::StereoSGBM> sgbm =
-      cv::StereoSGBM::create(0, n, bs, 8 * bs * bs, 32 * bs * bs, params.disp12_max_diff_px, params.pre_filter_cap,
-                             params.uniqueness_ratio, params.speckle_window_size, params.speckle_range_px,
-                             cv::StereoSGBM::MODE_SGBM_3WAY);
+      cv::StereoSGBM::create(0, n, bs, 8 * bs * bs, 32 * bs * bs, params.disp12_max_diff_px,
+                             params.pre_filter_cap, params.uniqueness_ratio, params.speckle_window_size,
+                             params.speckle_range_px, cv::StereoSGBM::MODE_SGBM_3WAY);
   // The Mats wrap the images without copying; OpenCV only reads them.
   const cv::Mat left(h, w, CV_8UC1, const_cast<std::uint8_t*>(pair.left.pixels.data()));
   const cv::Mat right(h, w, CV_8UC1, const_cast<std::uint8_t*>(pair.right.pixels.data()));

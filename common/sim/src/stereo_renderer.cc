@@ -20,13 +20,18 @@ PinholeCamera viSensorCamera(int width_px) {
 
 Status StereoRenderParams::validate() const {
   std::ostringstream why;
-  if (width_px < 32 || width_px > 4 * ViSensor::kWidthPx) why << "width_px must be in [32, 3008], got " << width_px;
-  else if (!(std::isfinite(baseline_m) && baseline_m > 0.0)) why << "baseline_m must be positive";
+  if (width_px < 32 || width_px > 4 * ViSensor::kWidthPx)
+    why << "width_px must be in [32, 3008], got " << width_px;
+  else if (!(std::isfinite(baseline_m) && baseline_m > 0.0))
+    why << "baseline_m must be positive";
   else if (!(std::isfinite(pixel_noise_sigma) && pixel_noise_sigma >= 0.0 && pixel_noise_sigma < 1.0))
     why << "pixel_noise_sigma must be in [0, 1), got " << pixel_noise_sigma;
-  else if (!(std::isfinite(max_range_m) && max_range_m > 0.0)) why << "max_range_m must be positive";
-  else if (!(sun_direction.allFinite() && sun_direction.norm() > 1e-9)) why << "sun_direction must be nonzero";
-  else if (!(ambient >= 0.0 && ambient <= 1.0)) why << "ambient must be in [0, 1]";
+  else if (!(std::isfinite(max_range_m) && max_range_m > 0.0))
+    why << "max_range_m must be positive";
+  else if (!(sun_direction.allFinite() && sun_direction.norm() > 1e-9))
+    why << "sun_direction must be nonzero";
+  else if (!(ambient >= 0.0 && ambient <= 1.0))
+    why << "ambient must be in [0, 1]";
   const std::string s = why.str();
   return s.empty() ? Status::ok() : Status::invalid("stereo render params: " + s);
 }

@@ -95,8 +95,8 @@ double valueNoise3(const Eigen::Vector3d& p, std::uint32_t seed) {
   return plane[0] + (plane[1] - plane[0]) * w;
 }
 
-double bandLimitedNoise2(double x_m, double y_m, double wavelength_m, int octaves, double gain, double footprint_m,
-                         std::uint32_t seed) {
+double bandLimitedNoise2(double x_m, double y_m, double wavelength_m, int octaves, double gain,
+                         double footprint_m, std::uint32_t seed) {
   double sum = 0.0, norm = 0.0, amp = 1.0, spacing = wavelength_m;
   for (int i = 0; i < octaves; ++i) {
     const double w = octaveWeight(spacing, footprint_m);
@@ -149,7 +149,8 @@ double surfaceAlbedo(const Forest& forest, const RayHit& hit, const Point3& p, d
       // Anisotropic: 4 cm across, 30 cm along; footprint measured in the finer (across) unit.
       const Eigen::Vector3d q((c * rel.x() - s * rel.y()) / 0.04, (s * rel.x() + c * rel.y()) / 0.04,
                               (p.z() + 10.0 * t.shape) / 0.3);
-      const double ridges = bandLimitedNoise3(q, 4.0, 6, 0.65, footprint_m / 0.04, params.seed + 101u * (1 + t.shape));
+      const double ridges =
+          bandLimitedNoise3(q, 4.0, 6, 0.65, footprint_m / 0.04, params.seed + 101u * (1 + t.shape));
       const double a = 0.5 + params.bark_contrast * 1.1 * (ridges - 0.5);
       return std::clamp(0.32 * a + 0.06, 0.02, 0.95);
     }

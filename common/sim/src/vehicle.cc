@@ -35,18 +35,26 @@ double Odometry::tiltRad() const {
 
 Status MultirotorParams::validate() const {
   std::ostringstream why;
-  if (!(std::isfinite(mass_kg) && mass_kg > 0.0)) why << "mass_kg must be positive";
-  else if (!positiveFinite(inertia_kg_m2)) why << "inertia_kg_m2 must be positive";
-  else if (!(std::isfinite(arm_length_m) && arm_length_m > 0.0)) why << "arm_length_m must be positive";
+  if (!(std::isfinite(mass_kg) && mass_kg > 0.0))
+    why << "mass_kg must be positive";
+  else if (!positiveFinite(inertia_kg_m2))
+    why << "inertia_kg_m2 must be positive";
+  else if (!(std::isfinite(arm_length_m) && arm_length_m > 0.0))
+    why << "arm_length_m must be positive";
   else if (num_rotors < 4 || num_rotors > Multirotor::kMaxRotors || num_rotors % 2 != 0)
     why << "num_rotors must be 4, 6 or 8, got " << num_rotors;
-  else if (!(std::isfinite(max_rotor_thrust_n) && max_rotor_thrust_n > 0.0)) why << "max_rotor_thrust_n must be positive";
-  else if (!(maxThrustN() > mass_kg * gravity_m_s2)) why << "the rotors cannot lift the vehicle";
-  else if (!(std::isfinite(moment_constant_m) && moment_constant_m > 0.0)) why << "moment_constant_m must be positive";
+  else if (!(std::isfinite(max_rotor_thrust_n) && max_rotor_thrust_n > 0.0))
+    why << "max_rotor_thrust_n must be positive";
+  else if (!(maxThrustN() > mass_kg * gravity_m_s2))
+    why << "the rotors cannot lift the vehicle";
+  else if (!(std::isfinite(moment_constant_m) && moment_constant_m > 0.0))
+    why << "moment_constant_m must be positive";
   else if (!(motor_time_constant_up_s >= 0.0 && motor_time_constant_down_s >= 0.0))
     why << "motor time constants must be >= 0";
-  else if (!(std::isfinite(rotor_drag_n_s_m) && rotor_drag_n_s_m >= 0.0)) why << "rotor_drag_n_s_m must be >= 0";
-  else if (!(std::isfinite(gravity_m_s2) && gravity_m_s2 > 0.0)) why << "gravity_m_s2 must be positive";
+  else if (!(std::isfinite(rotor_drag_n_s_m) && rotor_drag_n_s_m >= 0.0))
+    why << "rotor_drag_n_s_m must be >= 0";
+  else if (!(std::isfinite(gravity_m_s2) && gravity_m_s2 > 0.0))
+    why << "gravity_m_s2 must be positive";
   const std::string s = why.str();
   return s.empty() ? Status::ok() : Status::invalid("multirotor params: " + s);
 }
@@ -73,7 +81,8 @@ Wrench LeeController::compute(const Odometry& odom, const ReferenceState& ref) c
   const Eigen::Vector3d e_p = odom.position_m - ref.position_m;
   const Eigen::Vector3d e_v = odom.velocity_m_s - ref.velocity_m_s;
   // Desired force: PD on position and velocity plus the feedforward acceleration and gravity.
-  const Eigen::Vector3d force = -gains_.position_n_m.cwiseProduct(e_p) - gains_.velocity_n_s_m.cwiseProduct(e_v) +
+  const Eigen::Vector3d force = -gains_.position_n_m.cwiseProduct(e_p) -
+                                gains_.velocity_n_s_m.cwiseProduct(e_v) +
                                 vehicle_.mass_kg * (ref.acceleration_m_s2 + vehicle_.gravity_m_s2 * e3);
   Wrench w;
   w.thrust_n = force.dot(r.col(2));
@@ -81,7 +90,8 @@ Wrench LeeController::compute(const Odometry& odom, const ReferenceState& ref) c
   const Eigen::Vector3d b3d = force.norm() > 1e-9 ? Eigen::Vector3d(force.normalized()) : e3;
   const Eigen::Vector3d b1c(std::cos(ref.yaw_rad), std::sin(ref.yaw_rad), 0.0);
   Eigen::Vector3d b2d = b3d.cross(b1c);
-  if (b2d.norm() < 1e-6) b2d = b3d.cross(r.col(0));  // force along the yaw direction: keep the current heading
+  if (b2d.norm() < 1e-6)
+    b2d = b3d.cross(r.col(0));  // force along the yaw direction: keep the current heading
   b2d.normalize();
   Eigen::Matrix3d rd;
   rd.col(0) = b2d.cross(b3d);
@@ -91,7 +101,8 @@ Wrench LeeController::compute(const Odometry& odom, const ReferenceState& ref) c
   const Eigen::Vector3d omega_d(0.0, 0.0, ref.yaw_rate_rad_s);  // desired body rate: the yaw rate only
   const Eigen::Vector3d e_w = odom.angular_velocity_rad_s - r.transpose() * rd * omega_d;
   const Eigen::Vector3d& w_b = odom.angular_velocity_rad_s;
-  w.moment_n_m = -gains_.attitude_n_m_rad.cwiseProduct(e_r) - gains_.angular_rate_n_m_s_rad.cwiseProduct(e_w) +
+  w.moment_n_m = -gains_.attitude_n_m_rad.cwiseProduct(e_r) -
+                 gains_.angular_rate_n_m_s_rad.cwiseProduct(e_w) +
                  w_b.cross(vehicle_.inertia_kg_m2.cwiseProduct(w_b));
   return w;
 }
@@ -127,8 +138,8 @@ Multirotor::Multirotor(const MultirotorParams& vehicle, const LeeGains& gains, c
   for (int i = 0; i < n; ++i) {
     const double angle = M_PI / n + 2.0 * M_PI * i / n;  // 30, 90, ... deg for six rotors
     const double spin = (i % 2 == 0) ? 1.0 : -1.0;
-    allocation_.col(i) << 1.0, vehicle.arm_length_m * std::sin(angle), -vehicle.arm_length_m * std::cos(angle),
-        spin * vehicle.moment_constant_m;
+    allocation_.col(i) << 1.0, vehicle.arm_length_m * std::sin(angle),
+        -vehicle.arm_length_m * std::cos(angle), spin * vehicle.moment_constant_m;
   }
   const Eigen::Matrix4d aat = allocation_ * allocation_.transpose();
   allocation_inv_ = allocation_.transpose() * aat.inverse();
@@ -153,7 +164,8 @@ void Multirotor::command(const ReferenceState& ref) {
   w << commanded_.thrust_n, commanded_.moment_n_m;
   const Eigen::VectorXd f = allocation_inv_ * w;
   // Each rotor between off and full thrust; the wrench the rotors can give may then differ from the command.
-  for (int i = 0; i < vehicle_.num_rotors; ++i) rotor_cmd_n_[i] = std::clamp(f[i], 0.0, vehicle_.max_rotor_thrust_n);
+  for (int i = 0; i < vehicle_.num_rotors; ++i)
+    rotor_cmd_n_[i] = std::clamp(f[i], 0.0, vehicle_.max_rotor_thrust_n);
 }
 
 void Multirotor::step() {

@@ -52,7 +52,9 @@ TEST_P(WallThenBlob, QueryAtSeventeenDecimetres) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Ewok, WallThenBlob, ::testing::Values(EwokVariant::kFaithful, EwokVariant::kCorrect),
-                         [](const auto& info) { return info.param == EwokVariant::kFaithful ? "Faithful" : "Correct"; });
+                         [](const auto& info) {
+                           return info.param == EwokVariant::kFaithful ? "Faithful" : "Correct";
+                         });
 
 TEST(EwokUpdate, CorrectVariantMatchesBatchAfterRandomFlips) {
   occupancy::OccupancyGrid grid = baselineGrid();

@@ -1,9 +1,9 @@
 // Batch multiresolution EDT against the brute-force reference, within the bound of docs/EDT.md.
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cstdio>
+
+#include <gtest/gtest.h>
 
 #include "edt_test_util.h"
 
@@ -39,8 +39,8 @@ Errors expectWithinBound(const occupancy::OccupancyGrid& grid, const MultiresEdt
     e.max_under = std::max(e.max_under, want - got);
     if (std::abs(got - want) > 1e-4) ++e.differ;
     if (std::abs(got - want) > bound_m + 1e-4 && failures++ < 5) {
-      ADD_FAILURE() << what << ": level " << l << " cell " << describe(v) << " edt " << got << " m, reference "
-                    << want << " m, bound " << bound_m << " m";
+      ADD_FAILURE() << what << ": level " << l << " cell " << describe(v) << " edt " << got
+                    << " m, reference " << want << " m, bound " << bound_m << " m";
     }
   });
   return e;
@@ -100,9 +100,10 @@ TEST(EdtBatch, RandomGridsWithinStatedBound) {
         worst.differ += e.differ;
       }
     }
-    std::printf("L=%d dims %dx%dx%d: max over %.4f m, max under %.4f m, %lld of %lld cells differ, bound %.4f m\n",
-                k.levels, k.dims.x(), k.dims.y(), k.dims.z(), worst.max_over, worst.max_under, worst.differ,
-                worst.cells, stateBoundM(k.levels, 0.15));
+    std::printf(
+        "L=%d dims %dx%dx%d: max over %.4f m, max under %.4f m, %lld of %lld cells differ, bound %.4f m\n",
+        k.levels, k.dims.x(), k.dims.y(), k.dims.z(), worst.max_over, worst.max_under, worst.differ,
+        worst.cells, stateBoundM(k.levels, 0.15));
     if (k.levels == 1) {
       EXPECT_EQ(worst.differ, 0);
     }
@@ -176,12 +177,14 @@ TEST(EdtBatch, ObstaclesOnWindowBorder) {
       const int border_level = which == 0 ? g.coarsestLevel() : 0;
       test::forEachActiveCell(g, [&](int l, const Index3& v) {
         const Index3 q = v - g.offset(l);
-        const bool border = l == border_level && ((q.array() == 0).any() || (q.array() == g.dims().array() - 1).any());
+        const bool border =
+            l == border_level && ((q.array() == 0).any() || (q.array() == g.dims().array() - 1).any());
         ASSERT_TRUE(grid.setValue(l, v, border ? kOcc : kFree).isOk());
       });
       MultiresEdt edt = makeEdt(grid);
       ASSERT_TRUE(edt.computeBatch(grid).isOk());
-      expectWithinBound(grid, edt, stateBoundM(levels, 0.15), "border of level " + std::to_string(border_level));
+      expectWithinBound(grid, edt, stateBoundM(levels, 0.15),
+                        "border of level " + std::to_string(border_level));
     }
   }
 }
@@ -192,7 +195,8 @@ TEST(EdtBatch, EmptyGridIsTruncationEverywhere) {
   fillRandom(&grid, 0.0, 0.5, rng);
   MultiresEdt edt = makeEdt(grid);
   ASSERT_TRUE(edt.computeBatch(grid).isOk());
-  test::forEachActiveCell(grid.geometry(), [&](int l, const Index3& v) { ASSERT_EQ(edt.distanceM(l, v), 1.0); });
+  test::forEachActiveCell(grid.geometry(),
+                          [&](int l, const Index3& v) { ASSERT_EQ(edt.distanceM(l, v), 1.0); });
 }
 
 TEST(EdtBatch, FullGridIsZeroEverywhere) {
@@ -201,7 +205,8 @@ TEST(EdtBatch, FullGridIsZeroEverywhere) {
   fillRandom(&grid, 1.0, 0.0, rng);
   MultiresEdt edt = makeEdt(grid);
   ASSERT_TRUE(edt.computeBatch(grid).isOk());
-  test::forEachActiveCell(grid.geometry(), [&](int l, const Index3& v) { ASSERT_EQ(edt.distanceM(l, v), 0.0); });
+  test::forEachActiveCell(grid.geometry(),
+                          [&](int l, const Index3& v) { ASSERT_EQ(edt.distanceM(l, v), 0.0); });
 }
 
 TEST(EdtBatch, RejectsOtherConfiguration) {

@@ -1,9 +1,9 @@
 // Truncated incremental EDT: equals the batch after random flips and scrolls; change masks have no
 // false negatives.
 
-#include <gtest/gtest.h>
-
 #include <cstdio>
+
+#include <gtest/gtest.h>
 
 #include "edt_test_util.h"
 
@@ -17,7 +17,7 @@ using testing::makeEdt;
 using testing::makeGrid;
 
 struct Snapshot {
-  std::vector<Index3> cell;   // per levelIndex slot: the world cell it held (if active)
+  std::vector<Index3> cell;  // per levelIndex slot: the world cell it held (if active)
   std::vector<char> active;
   std::vector<float> value;
 };
@@ -63,7 +63,8 @@ struct Config {
   double truncation_m;
 };
 
-void runRandomSequence(const Config& cfg, std::uint64_t salt, int steps, int* mask_blocks, int* total_blocks) {
+void runRandomSequence(const Config& cfg, std::uint64_t salt, int steps, int* mask_blocks,
+                       int* total_blocks) {
   auto rng = test::seededRng(salt);
   occupancy::OccupancyGrid grid = makeGrid(cfg.dims, cfg.levels, 0.15, Index3(-3, 6, 1));
   testing::fillRandom(&grid, 0.03, 0.05, rng);
@@ -109,8 +110,8 @@ void runRandomSequence(const Config& cfg, std::uint64_t salt, int steps, int* ma
       const bool same_cell = before.active[i] && before.cell[i] == v;
       const bool changed = !same_cell || before.value[i] != got;
       if (changed && !mask.value().covers(l, v) && failures++ < 5) {
-        ADD_FAILURE() << "L=" << cfg.levels << " step " << step << ": change mask misses level " << l << " cell "
-                      << describe(v) << (same_cell ? " (value changed)" : " (newly active)");
+        ADD_FAILURE() << "L=" << cfg.levels << " step " << step << ": change mask misses level " << l
+                      << " cell " << describe(v) << (same_cell ? " (value changed)" : " (newly active)");
       }
     });
     if (failures) return;
@@ -120,8 +121,9 @@ void runRandomSequence(const Config& cfg, std::uint64_t salt, int steps, int* ma
 }
 
 TEST(EdtIncremental, EqualsBatchAfterRandomFlipsAndScrolls) {
-  const Config configs[] = {{Index3(16, 16, 8), 1, 1.0}, {Index3(16, 16, 8), 2, 1.0}, {Index3(16, 16, 8), 3, 1.0},
-                            {Index3(16, 16, 8), 3, 0.5}, {Index3(8, 8, 8), 4, 1.0},   {Index3(8, 8, 8), 2, 2.0}};
+  const Config configs[] = {{Index3(16, 16, 8), 1, 1.0}, {Index3(16, 16, 8), 2, 1.0},
+                            {Index3(16, 16, 8), 3, 1.0}, {Index3(16, 16, 8), 3, 0.5},
+                            {Index3(8, 8, 8), 4, 1.0},   {Index3(8, 8, 8), 2, 2.0}};
   std::uint64_t salt = 100;
   for (const Config& c : configs) {
     int mask_blocks = 0, total = 0;

@@ -1,9 +1,9 @@
 // Distance and gradient queries: finite differences, analytic scenes, level boundaries, outside.
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cstdio>
+
+#include <gtest/gtest.h>
 
 #include "edt_test_util.h"
 
@@ -103,7 +103,8 @@ TEST(EdtQuery, PlaneScene) {
       const double want = std::min(1.0, std::abs(p.z() - zc0));
       if (want < 0.1 || want > 0.9) continue;
       const double got = sut.distanceAt(p);
-      const double budget = levels == 1 ? 1e-5 : stateBoundM(levels, 0.1) + 2 * std::sqrt(3.0) * g.cellSizeM(l);
+      const double budget =
+          levels == 1 ? 1e-5 : stateBoundM(levels, 0.1) + 2 * std::sqrt(3.0) * g.cellSizeM(l);
       worst = std::max(worst, std::abs(got - want));
       ASSERT_NEAR(got, want, budget) << "L=" << levels << " at " << p.transpose() << " level " << l;
     }

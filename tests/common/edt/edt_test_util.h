@@ -1,10 +1,10 @@
 #pragma once
 // Helpers shared by the EDT tests: random multiresolution grids and the stated bound.
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "scrollgrid/edt/multires_edt.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"

@@ -1,8 +1,8 @@
 #include "scrollgrid/grid/geometry.h"
 
-#include <gtest/gtest.h>
-
 #include <set>
+
+#include <gtest/gtest.h>
 
 #include "scrollgrid/grid/box.h"
 #include "support/random.h"
@@ -40,8 +40,8 @@ TEST(GeometryTest, WrapIndexIsAFloorModuloRoundTrip) {
   for (int i = 0; i < 20000; ++i) {
     const Index3 v(coord(rng), coord(rng), coord(rng));
     const std::size_t idx = g.wrapIndex(v);
-    const std::size_t expected = (static_cast<std::size_t>(floorMod(v.x(), 16)) * 8 + floorMod(v.y(), 8)) * 4 +
-                                 floorMod(v.z(), 4);
+    const std::size_t expected =
+        (static_cast<std::size_t>(floorMod(v.x(), 16)) * 8 + floorMod(v.y(), 8)) * 4 + floorMod(v.z(), 4);
     ASSERT_EQ(idx, expected) << v.transpose();
     ASSERT_LT(idx, g.cellsPerLevel());
   }
@@ -68,7 +68,8 @@ TEST(GeometryTest, InsideTestMatchesRangeCheck) {
       const Index3 v(coord(rng), coord(rng), coord(rng));
       const Index3 o = g.offset(l);
       const bool expected = (v.array() >= o.array()).all() && (v.array() < (o + g.dims()).array()).all();
-      ASSERT_EQ(g.isInside(l, v), expected) << "level " << l << " v " << v.transpose() << " o " << o.transpose();
+      ASSERT_EQ(g.isInside(l, v), expected)
+          << "level " << l << " v " << v.transpose() << " o " << o.transpose();
     }
   }
 }
@@ -88,8 +89,10 @@ TEST(GeometryTest, CentringNestsEveryLevelWithTheRobotInCellHalfD) {
         const Index3 b = g.partialOffset(l);
         const Index3 below = g.fineLo(l) - g.fineLo(l + 1);
         const Index3 above = g.fineHi(l + 1) - g.fineHi(l);
-        ASSERT_EQ(Index3(below / (1 << l)), Index3(g.dims() / 2 + b)) << "level " << l << " c0 " << c0.transpose();
-        ASSERT_EQ(Index3(above / (1 << l)), Index3(g.dims() / 2 - b)) << "level " << l << " c0 " << c0.transpose();
+        ASSERT_EQ(Index3(below / (1 << l)), Index3(g.dims() / 2 + b))
+            << "level " << l << " c0 " << c0.transpose();
+        ASSERT_EQ(Index3(above / (1 << l)), Index3(g.dims() / 2 - b))
+            << "level " << l << " c0 " << c0.transpose();
       }
     }
   }

@@ -1,11 +1,11 @@
 #include "scrollgrid/occupancy/occupancy_grid.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <limits>
 #include <map>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "scrollgrid/grid/box.h"
 #include "support/random.h"
@@ -99,7 +99,8 @@ TEST(OccupancyGridTest, FlippedListsExactlyTheCellsWhoseStateChanged) {
         const Index3 v = geo.cellAtGrid(l, gi);
         const bool flipped = g.params().state(before.cells[k]) != g.params().state(after.cells[k]);
         const auto it = reported.find({l, v.x(), v.y(), v.z()});
-        ASSERT_EQ(flipped, it != reported.end()) << "image " << image << " level " << l << " cell " << v.transpose();
+        ASSERT_EQ(flipped, it != reported.end())
+            << "image " << image << " level " << l << " cell " << v.transpose();
         if (flipped) {
           ASSERT_EQ(it->second, after.cells[k]);
           ++changed;
@@ -145,7 +146,8 @@ TEST(OccupancyGridTest, DisparityImageEqualsItsPointCloud) {
       const float x = disparity[static_cast<std::size_t>(v * cam.width_px + u)];
       if (!cam.isValidDisparity(x)) continue;
       const double z = cam.depthM(x);
-      points.push_back(pose * Point3((u - cam.cx_px) * z / cam.focal_px, (v - cam.cy_px) * z / cam.focal_px, z));
+      points.push_back(pose *
+                       Point3((u - cam.cx_px) * z / cam.focal_px, (v - cam.cy_px) * z / cam.focal_px, z));
     }
   }
   (void)b.integratePoints(pose.translation(), points).value();

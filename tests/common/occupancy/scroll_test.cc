@@ -1,8 +1,6 @@
 // Scrolling of the multiresolution occupancy grid (thesis sec. 3.3, Algorithm 1) against the naive
 // reference model of tests/support, and the grid invariants after every scroll.
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -11,6 +9,8 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#include <gtest/gtest.h>
 
 #include "scrollgrid/grid/geometry.h"
 #include "scrollgrid/occupancy/log_odds.h"
@@ -45,7 +45,8 @@ struct ScrollCase {
 std::string caseName(const ::testing::TestParamInfo<ScrollCase>& info) {
   const ScrollCase& c = info.param;
   std::ostringstream s;
-  s << "d" << c.dims.x() << "x" << c.dims.y() << "x" << c.dims.z() << "_L" << c.levels << "_" << policyName(c.policy);
+  s << "d" << c.dims.x() << "x" << c.dims.y() << "x" << c.dims.z() << "_L" << c.levels << "_"
+    << policyName(c.policy);
   return s.str();
 }
 
@@ -89,8 +90,8 @@ std::uint8_t randomValue(std::mt19937& rng) {
     const std::uint8_t v = randomValue(rng);
     const Status s = sut.setValue(level, cell, v);
     if (!s) {
-      return ::testing::AssertionFailure() << "setValue rejected active level " << level << " cell " << str(cell)
-                                           << ": " << s.message();
+      return ::testing::AssertionFailure()
+             << "setValue rejected active level " << level << " cell " << str(cell) << ": " << s.message();
     }
     model.setValue(level, cell, v);
   }
@@ -156,9 +157,10 @@ std::vector<Index3> occupiedFineCells(const OccupancyGrid& sut, const std::vecto
       if (!g.isInside(l, v)) {
         why << "geometry says level " << l << " cell " << str(v) << " is outside its window";
         failed = true;
-      } else if (g.isFullyCovered(l, v) != model.isFullyCovered(l, v) || g.isActive(l, v) != model.isActive(l, v)) {
-        why << "level " << l << " cell " << str(v) << ": geometry active " << g.isActive(l, v) << " model active "
-            << model.isActive(l, v);
+      } else if (g.isFullyCovered(l, v) != model.isFullyCovered(l, v) ||
+                 g.isActive(l, v) != model.isActive(l, v)) {
+        why << "level " << l << " cell " << str(v) << ": geometry active " << g.isActive(l, v)
+            << " model active " << model.isActive(l, v);
         failed = true;
       } else if (model.isFullyCovered(l, v) && sut.value(l, v) != kOccludedValue) {
         why << "occluded level " << l << " cell " << str(v) << " holds " << static_cast<int>(sut.value(l, v))
@@ -180,12 +182,13 @@ std::vector<Index3> occupiedFineCells(const OccupancyGrid& sut, const std::vecto
     if (expected < 0) continue;
     const Index3 cell = naiveAncestor(v0, expected);
     if (owner_cell != cell) {
-      return ::testing::AssertionFailure() << "fine cell " << str(v0) << ": ownerOf names cell " << str(owner_cell)
-                                           << ", expected " << str(cell) << " at level " << expected;
+      return ::testing::AssertionFailure()
+             << "fine cell " << str(v0) << ": ownerOf names cell " << str(owner_cell) << ", expected "
+             << str(cell) << " at level " << expected;
     }
     if (!g.isActive(expected, cell)) {
-      return ::testing::AssertionFailure() << "fine cell " << str(v0) << ": owner level " << expected << " cell "
-                                           << str(cell) << " is not active";
+      return ::testing::AssertionFailure() << "fine cell " << str(v0) << ": owner level " << expected
+                                           << " cell " << str(cell) << " is not active";
     }
     int owners = 0;  // levels containing v0 whose finer neighbour does not
     for (int l = 0; l < model.numLevels(); ++l) {
@@ -202,7 +205,8 @@ std::vector<Index3> occupiedFineCells(const OccupancyGrid& sut, const std::vecto
 
 // Scrolls both to c0 and compares everything: cells, offsets, report, counters.
 ::testing::AssertionResult scrollBoth(OccupancyGrid& sut, NaiveGridModel& model, const Index3& c0,
-                                      ModelScrollCounts* counts_out = nullptr, ScrollReport* report_out = nullptr) {
+                                      ModelScrollCounts* counts_out = nullptr,
+                                      ScrollReport* report_out = nullptr) {
   const Index3 old_centre = model.centre();
   std::vector<Index3> old_offsets;
   for (int l = 0; l < model.numLevels(); ++l) old_offsets.push_back(model.offset(l));
@@ -216,23 +220,23 @@ std::vector<Index3> occupiedFineCells(const OccupancyGrid& sut, const std::vecto
   if (!diff.empty()) return ::testing::AssertionFailure() << where.str() << "cells differ\n" << diff;
   if (report.rescued != counts.rescued || report.lost_obstacles != counts.lost_obstacles ||
       report.discarded != counts.discarded) {
-    return ::testing::AssertionFailure() << where.str() << "report rescued/lost_obstacles/discarded "
-                                         << report.rescued << "/" << report.lost_obstacles << "/" << report.discarded
-                                         << ", model " << counts.rescued << "/" << counts.lost_obstacles << "/"
-                                         << counts.discarded;
+    return ::testing::AssertionFailure()
+           << where.str() << "report rescued/lost_obstacles/discarded " << report.rescued << "/"
+           << report.lost_obstacles << "/" << report.discarded << ", model " << counts.rescued << "/"
+           << counts.lost_obstacles << "/" << counts.discarded;
   }
   if (report.old_centre != old_centre || report.new_centre != c0) {
-    return ::testing::AssertionFailure() << where.str() << "report centres " << str(report.old_centre) << " -> "
-                                         << str(report.new_centre);
+    return ::testing::AssertionFailure()
+           << where.str() << "report centres " << str(report.old_centre) << " -> " << str(report.new_centre);
   }
   for (int l = 0; l < model.numLevels(); ++l) {
     if (report.old_offsets[static_cast<std::size_t>(l)] != old_offsets[static_cast<std::size_t>(l)] ||
         report.new_offsets[static_cast<std::size_t>(l)] != model.offset(l)) {
-      return ::testing::AssertionFailure() << where.str() << "report offsets of level " << l << ": "
-                                           << str(report.old_offsets[static_cast<std::size_t>(l)]) << " -> "
-                                           << str(report.new_offsets[static_cast<std::size_t>(l)]) << ", model "
-                                           << str(old_offsets[static_cast<std::size_t>(l)]) << " -> "
-                                           << str(model.offset(l));
+      return ::testing::AssertionFailure()
+             << where.str() << "report offsets of level " << l << ": "
+             << str(report.old_offsets[static_cast<std::size_t>(l)]) << " -> "
+             << str(report.new_offsets[static_cast<std::size_t>(l)]) << ", model "
+             << str(old_offsets[static_cast<std::size_t>(l)]) << " -> " << str(model.offset(l));
     }
   }
   return ::testing::AssertionSuccess();
@@ -247,10 +251,10 @@ std::vector<Index3> occupiedFineCells(const OccupancyGrid& sut, const std::vecto
     const int l = sut.ownerOf(v0, &cell);
     if (l < 0) continue;  // left the outer window
     if (sut.state(l, cell) != CellState::kOccupied) {
-      return ::testing::AssertionFailure() << "fine cell " << str(v0) << " was occupied; its owner level " << l
-                                           << " cell " << str(cell) << " now holds "
-                                           << static_cast<int>(sut.value(l, cell)) << " (model "
-                                           << static_cast<int>(model.value(l, cell)) << ")";
+      return ::testing::AssertionFailure()
+             << "fine cell " << str(v0) << " was occupied; its owner level " << l << " cell " << str(cell)
+             << " now holds " << static_cast<int>(sut.value(l, cell)) << " (model "
+             << static_cast<int>(model.value(l, cell)) << ")";
     }
   }
   return ::testing::AssertionSuccess();
@@ -283,7 +287,8 @@ Index3 randomMove(std::mt19937& rng, const Index3& span, int levels) {
     const int a = uni(0, 2);
     m[a] = uni(-span[a] - 4, span[a] + 4);
   } else if (kind < 82) {  // a 3D jump
-    m = Index3(uni(-span.x() - 4, span.x() + 4), uni(-span.y() - 4, span.y() + 4), uni(-span.z() - 4, span.z() + 4));
+    m = Index3(uni(-span.x() - 4, span.x() + 4), uni(-span.y() - 4, span.y() + 4),
+               uni(-span.z() - 4, span.z() + 4));
   } else if (kind < 92) {  // a power of two along one axis: level boundaries
     const int a = uni(0, 2);
     m[a] = (uni(0, 1) == 0 ? -1 : 1) * (1 << uni(0, levels));
@@ -296,8 +301,9 @@ TEST_P(ScrollRandomWalk, MatchesNaiveModelAndKeepsInvariants) {
   OccupancyGrid sut = makeGrid(c.dims, c.levels, c.policy);
   NaiveGridModel model(configOf(c.dims, c.levels), c.policy);
   std::mt19937 rng(20240611u + static_cast<unsigned>(c.levels * 131 + c.dims.x() * 7 + c.dims.z()));
-  ASSERT_TRUE(test_support::describeMismatches(model, sut).empty()) << "initial state\n"
-                                                                     << test_support::describeMismatches(model, sut);
+  ASSERT_TRUE(test_support::describeMismatches(model, sut).empty())
+      << "initial state\n"
+      << test_support::describeMismatches(model, sut);
   const Index3 span = outerSpan(model);
   long long rescued = 0;
   long long lost = 0;
@@ -360,7 +366,8 @@ TEST_P(ScrollJumps, EverySizeAlongEachAxisAndIn3dMatchesNaiveModel) {
   NaiveGridModel model(configOf(c.dims, c.levels), c.policy);
   std::mt19937 rng(77u + static_cast<unsigned>(c.levels * 17 + c.dims.z()));
   const Index3 span = outerSpan(model);
-  const Index3 directions[] = {Index3(1, 0, 0), Index3(0, 1, 0), Index3(0, 0, 1), Index3(1, 1, 1), Index3(1, -1, 2)};
+  const Index3 directions[] = {Index3(1, 0, 0), Index3(0, 1, 0), Index3(0, 0, 1), Index3(1, 1, 1),
+                               Index3(1, -1, 2)};
   long long lost = 0;
   long long rescued = 0;
   for (const Index3& dir : directions) {
@@ -430,9 +437,11 @@ TEST_P(ScrollOneCellSteps, NeverLoseRescueOrDiscardData) {
     const std::vector<Index3> before = occupiedFineCells(sut, fineCellsToCheck(model, rng));
     Index3 m(0, 0, 0);
     if (step % 2 == 0) {
-      m[std::uniform_int_distribution<int>(0, 2)(rng)] = std::uniform_int_distribution<int>(0, 1)(rng) * 2 - 1;
+      m[std::uniform_int_distribution<int>(0, 2)(rng)] =
+          std::uniform_int_distribution<int>(0, 1)(rng) * 2 - 1;
     } else {
-      m = Index3(std::uniform_int_distribution<int>(-1, 1)(rng), std::uniform_int_distribution<int>(-1, 1)(rng),
+      m = Index3(std::uniform_int_distribution<int>(-1, 1)(rng),
+                 std::uniform_int_distribution<int>(-1, 1)(rng),
                  std::uniform_int_distribution<int>(-1, 1)(rng));
     }
     ModelScrollCounts counts;
@@ -580,8 +589,9 @@ TEST(CoarseToFineFig31, SettlesWithinSevenTransfers) {
 ::testing::AssertionResult sameState(const GridState& a, const GridState& b) {
   for (int l = 0; l < grid::kMaxLevels; ++l) {
     if (a.offsets[static_cast<std::size_t>(l)] != b.offsets[static_cast<std::size_t>(l)]) {
-      return ::testing::AssertionFailure() << "level " << l << " offset " << str(a.offsets[static_cast<std::size_t>(l)])
-                                           << " vs " << str(b.offsets[static_cast<std::size_t>(l)]);
+      return ::testing::AssertionFailure()
+             << "level " << l << " offset " << str(a.offsets[static_cast<std::size_t>(l)]) << " vs "
+             << str(b.offsets[static_cast<std::size_t>(l)]);
     }
   }
   if (a.cells.size() != b.cells.size()) {
@@ -589,8 +599,8 @@ TEST(CoarseToFineFig31, SettlesWithinSevenTransfers) {
   }
   for (std::size_t i = 0; i < a.cells.size(); ++i) {
     if (a.cells[i] != b.cells[i]) {
-      return ::testing::AssertionFailure() << "state index " << i << ": " << static_cast<int>(a.cells[i]) << " vs "
-                                           << static_cast<int>(b.cells[i]);
+      return ::testing::AssertionFailure() << "state index " << i << ": " << static_cast<int>(a.cells[i])
+                                           << " vs " << static_cast<int>(b.cells[i]);
     }
   }
   return ::testing::AssertionSuccess();
@@ -638,8 +648,8 @@ TEST(ScrollToOffsets, RejectsOffsetsNotProducedByCentringLeavingGridUnchanged) {
           grid::LevelOffsets bad = good;
           bad[static_cast<std::size_t>(l)][a] += delta;
           const Result<ScrollReport> r = sut.scrollToOffsets(bad);
-          EXPECT_FALSE(r.isOk()) << "centre " << str(c0) << " with level " << l << " axis " << a << " moved by "
-                                 << delta;
+          EXPECT_FALSE(r.isOk()) << "centre " << str(c0) << " with level " << l << " axis " << a
+                                 << " moved by " << delta;
           ASSERT_TRUE(sameState(sut.exportState(), before)) << "after a rejected scrollToOffsets";
           ASSERT_EQ(sut.geometry().centreCell(), centre_before);
         }
@@ -667,8 +677,9 @@ TEST(ScrollToOffsets, RejectsCentredOffsetsBeyondTheRepresentableRange) {
     s.offsets = offsets;
     EXPECT_FALSE(sut.importState(s)) << "importState with the offsets of centre " << str(c0);
     const Result<ScrollReport> r = sut.scrollToOffsets(offsets);
-    EXPECT_FALSE(r.isOk()) << "scrollToOffsets accepted the offsets of centre " << str(c0) << " (level 0 window "
-                           << str(offsets[0]) << " + " << str(sut.geometry().dims()) << ")";
+    EXPECT_FALSE(r.isOk()) << "scrollToOffsets accepted the offsets of centre " << str(c0)
+                           << " (level 0 window " << str(offsets[0]) << " + " << str(sut.geometry().dims())
+                           << ")";
     if (r.isOk()) return;  // the grid now holds an unrepresentable window; nothing below is meaningful
     ASSERT_TRUE(sameState(sut.exportState(), before)) << "centre " << str(c0);
   }
@@ -723,7 +734,8 @@ struct WalkedGrid {
 };
 
 WalkedGrid walkedGrid(const Index3& dims, int levels, unsigned seed) {
-  WalkedGrid w{makeGrid(dims, levels, ScrollPolicy::kRescue), NaiveGridModel(configOf(dims, levels), ScrollPolicy::kRescue)};
+  WalkedGrid w{makeGrid(dims, levels, ScrollPolicy::kRescue),
+               NaiveGridModel(configOf(dims, levels), ScrollPolicy::kRescue)};
   std::mt19937 rng(seed);
   const Index3 span = outerSpan(w.model);
   for (int i = 0; i < 12; ++i) {
@@ -770,7 +782,8 @@ TEST(GridState, ExportImportRoundTripGivesIdenticalCellsAndScrollsAlike) {
     std::mt19937 rng(3u);
     for (int i = 0; i < 10; ++i) {
       ASSERT_TRUE(writeRandomCells(fresh, w.model, rng, fillCount(w.model)));
-      ASSERT_TRUE(scrollBoth(fresh, w.model, Index3(w.model.centre() + randomMove(rng, outerSpan(w.model), levels))));
+      ASSERT_TRUE(
+          scrollBoth(fresh, w.model, Index3(w.model.centre() + randomMove(rng, outerSpan(w.model), levels))));
     }
   }
 }

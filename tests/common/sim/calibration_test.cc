@@ -1,16 +1,16 @@
 // The noisy camera mode against the SGBM mode. Also the calibration tool: with
 //   SCROLLGRID_CALIBRATION_FRAMES=60 SCROLLGRID_CALIBRATION_WIDTH=752 SCROLLGRID_CALIBRATION_FOREST_SEED=1
 //   SCROLLGRID_CALIBRATION_VIEW_SEED=1 build/bin/test_sim --gtest_filter='Calibration*'
-// it prints the per-class tables and the fitted preset of NoisyDisparityParams::calibrated(752) (width 376 for
-// the other preset); docs/SIMULATOR.md records the runs. By default it runs 6 views of forests the presets were
-// not fitted on.
-
-#include "scrollgrid/sim/disparity_calibration.h"
-
-#include <gtest/gtest.h>
+// it prints the per-class tables and the fitted preset of NoisyDisparityParams::calibrated(752) (width 376
+// for the other preset); docs/SIMULATOR.md records the runs. By default it runs 6 views of forests the
+// presets were not fitted on.
 
 #include <cstdio>
 #include <cstdlib>
+
+#include <gtest/gtest.h>
+
+#include "scrollgrid/sim/disparity_calibration.h"
 
 namespace scrollgrid::sim {
 namespace {
@@ -20,7 +20,9 @@ int envInt(const char* name, int fallback) {
   return v ? std::atoi(v) : fallback;
 }
 
-void print(const char* title, const DisparityComparison& c) { std::printf("%s\n%s\n", title, c.table().c_str()); }
+void print(const char* title, const DisparityComparison& c) {
+  std::printf("%s\n%s\n", title, c.table().c_str());
+}
 
 TEST(Calibration, NoisyModeReproducesTheSgbmStatisticsItWasFittedTo) {
   CalibrationParams p;

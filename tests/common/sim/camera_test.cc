@@ -1,11 +1,12 @@
 // Camera poses, the three disparity modes, the renderer, SGBM and downsampling on known scenes.
 
-#include <gtest/gtest.h>
+#include "scrollgrid/sim/camera.h"
 
 #include <cmath>
 #include <numeric>
 
-#include "scrollgrid/sim/camera.h"
+#include <gtest/gtest.h>
+
 #include "scrollgrid/sim/disparity_source.h"
 #include "scrollgrid/sim/mission.h"
 #include "scrollgrid/sim/sgbm.h"
@@ -159,15 +160,16 @@ TEST(StereoRenderer, RightViewIsTheLeftShiftedByTheTrueDisparity) {
       const double x = u - d[i];
       const int x0 = static_cast<int>(std::floor(x));
       const double f = x - x0;
-      const double r = (1 - f) * right[static_cast<std::size_t>(v) * w + x0] + f * right[static_cast<std::size_t>(v) * w + x0 + 1];
+      const double r = (1 - f) * right[static_cast<std::size_t>(v) * w + x0] +
+                       f * right[static_cast<std::size_t>(v) * w + x0 + 1];
       shifted += std::abs(left[i] - r);
       unshifted += std::abs(left[i] - right[i]);
       ++n;
     }
   }
   ASSERT_GT(n, 10000);
-  EXPECT_LT(shifted / n, 0.01);                  // under 2.6 grey levels
-  EXPECT_GT(unshifted / n, 4.0 * shifted / n);   // the texture carries the disparity
+  EXPECT_LT(shifted / n, 0.01);                 // under 2.6 grey levels
+  EXPECT_GT(unshifted / n, 4.0 * shifted / n);  // the texture carries the disparity
 }
 
 TEST(Sgbm, LeftColumnsWithoutSearchRangeAreInvalid) {
@@ -177,7 +179,8 @@ TEST(Sgbm, LeftColumnsWithoutSearchRangeAreInvalid) {
   StereoRenderer r = StereoRenderer::create(forest, p).value();
   const std::vector<float> d = sgbmDisparity(r.render(wallPose()), SgbmParams{});
   for (int v = 0; v < 240; v += 7) {
-    for (int u = 0; u < 32; ++u) EXPECT_TRUE(std::isnan(d[static_cast<std::size_t>(v) * 376 + u])) << u << "," << v;
+    for (int u = 0; u < 32; ++u)
+      EXPECT_TRUE(std::isnan(d[static_cast<std::size_t>(v) * 376 + u])) << u << "," << v;
   }
 }
 
@@ -220,7 +223,7 @@ TEST(Sgbm, DisparityOfAKnownSceneIsWithinTheErrorBudget) {
     std::sort(err.begin(), err.end());
     std::printf("SGBM %dx%d on the wall scene: mean |e| %.3f px, median %.3f px, invalid %.3f\n", width,
                 pair.camera.height_px, mean, err[err.size() / 2], double(invalid) / valid_truth);
-    EXPECT_LT(mean, 0.6) << width;                         // REFERENCE.md: 0.36-0.46 px on its scenes
+    EXPECT_LT(mean, 0.6) << width;  // REFERENCE.md: 0.36-0.46 px on its scenes
     EXPECT_LT(err[err.size() / 2], 0.3) << width;
     EXPECT_LT(double(invalid) / valid_truth, 0.1) << width;
   }

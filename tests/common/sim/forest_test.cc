@@ -2,11 +2,11 @@
 
 #include "scrollgrid/sim/forest.h"
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <random>
+
+#include <gtest/gtest.h>
 
 #include "support/random.h"
 
@@ -22,8 +22,8 @@ ForestParams bigForest(std::uint64_t seed = 3) {
 }
 
 TEST(ForestGenerate, CountIsRoundedAreaTimesDensity) {
-  for (auto [side, density, expected] : {std::tuple{50.0, 0.1, 250}, {50.0, 0.05, 125}, {10.0, 0.123, 12},
-                                         {7.0, 0.0, 0}}) {
+  for (auto [side, density, expected] :
+       {std::tuple{50.0, 0.1, 250}, {50.0, 0.05, 125}, {10.0, 0.123, 12}, {7.0, 0.0, 0}}) {
     ForestParams p;
     p.side_m = side;
     p.density_per_m2 = density;
@@ -189,7 +189,8 @@ std::vector<Point3> surfaceSamples(const Tree& t, double spacing) {
     }
   };
   for (double z = 0.0; z <= t.height_m + 1e-9; z += spacing) ring(t.trunk_radius_m, z, true);
-  for (double r = 0.0; r <= t.trunk_radius_m + 1e-9; r += spacing) ring(r, 0.0, true), ring(r, t.height_m, true);
+  for (double r = 0.0; r <= t.trunk_radius_m + 1e-9; r += spacing)
+    ring(r, 0.0, true), ring(r, t.height_m, true);
   const double slant = std::hypot(t.crown_radius_m, t.height_m - t.crown_base_m);
   for (double s = 0.0; s <= slant + 1e-9; s += spacing) {
     const double f = s / slant;
@@ -231,10 +232,10 @@ TEST(ForestClearance, MatchesDenseSurfaceSampling) {
 
 TEST(ForestClearance, AboveTheTrunkTopIsTheHeightDifference) {
   const Forest sut({handTree()}, 10.0);
-  EXPECT_NEAR(sut.clearanceM(Point3(0.1, 0.0, 10.7)), 0.7, 1e-12);  // straight above the top cap
+  EXPECT_NEAR(sut.clearanceM(Point3(0.1, 0.0, 10.7)), 0.7, 1e-12);              // straight above the top cap
   EXPECT_NEAR(sut.clearanceM(Point3(0.3 + 0.4, 0.0, 10.0 + 0.3)), 0.5, 1e-12);  // off the cap's rim
-  EXPECT_NEAR(sut.clearanceM(Point3(1.0, 0.0, 1.0)), 0.7, 1e-12);   // beside the trunk, 1 m under the crown
-  EXPECT_NEAR(sut.clearanceM(Point3(3.0, 0.0, 1.5)), 0.5, 1e-12);   // below the crown's rim
+  EXPECT_NEAR(sut.clearanceM(Point3(1.0, 0.0, 1.0)), 0.7, 1e-12);  // beside the trunk, 1 m under the crown
+  EXPECT_NEAR(sut.clearanceM(Point3(3.0, 0.0, 1.5)), 0.5, 1e-12);  // below the crown's rim
 }
 
 TEST(ForestClearance, NearestTreeIsTheOneWithLeastClearance) {
@@ -333,8 +334,8 @@ TEST(ForestRaycast, MatchesSphereTracingAndTheBruteForceOverTrees) {
       crown_hits += h->kind == SurfaceKind::kCrown;
       trunk_hits += h->kind == SurfaceKind::kTrunk;
     }
-    ASSERT_EQ(h.has_value(), traced.has_value()) << "ray " << i << " from " << o.transpose() << " along "
-                                                 << d.transpose();
+    ASSERT_EQ(h.has_value(), traced.has_value())
+        << "ray " << i << " from " << o.transpose() << " along " << d.transpose();
     if (h) {
       EXPECT_NEAR(h->t_m, *traced, 1e-5) << "ray " << i;
       // The reported normal faces the ray and the hit point lies on the surface.

@@ -2,9 +2,9 @@
 
 #include "scrollgrid/sim/run_monitor.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 namespace scrollgrid::sim {
 namespace {
@@ -52,9 +52,9 @@ TEST(RunMonitor, NearMissJustOutsideTheRadiusSucceeds) {
   EXPECT_NEAR(r.min_tree_clearance_m, 0.36, 1e-3);
   EXPECT_NEAR(r.min_clearance_m, 0.36, 1e-3);
   ASSERT_EQ(r.collided.size(), 3u);
-  EXPECT_FALSE(r.collided[0]);  // 0.25 m
-  EXPECT_FALSE(r.collided[1]);  // 0.35 m
-  EXPECT_TRUE(r.collided[2]);   // 0.5 m
+  EXPECT_FALSE(r.collided[0]);                      // 0.25 m
+  EXPECT_FALSE(r.collided[1]);                      // 0.35 m
+  EXPECT_TRUE(r.collided[2]);                       // 0.5 m
   EXPECT_NEAR(r.outcome_time_s, 19.5 / 2.0, 0.01);  // the goal sphere is entered 0.5 m early
 }
 

@@ -2,9 +2,9 @@
 
 #include "scrollgrid/sim/vehicle.h"
 
-#include <gtest/gtest.h>
-
 #include <cmath>
+
+#include <gtest/gtest.h>
 
 namespace scrollgrid::sim {
 namespace {
@@ -67,8 +67,8 @@ TEST(Multirotor, OneMetreStepSettlesWithoutOvershootWithinLimits) {
     if ((o.position_m - goal).norm() > 0.05) settled_at = o.time_s;
   }
   EXPECT_LT(overshoot, 0.02);
-  EXPECT_LT(settled_at, 2.0);                 // within 5 cm after 1.5 s
-  EXPECT_LT(max_tilt, 25.0 * M_PI / 180.0);   // 18.7 deg
+  EXPECT_LT(settled_at, 2.0);                // within 5 cm after 1.5 s
+  EXPECT_LT(max_tilt, 25.0 * M_PI / 180.0);  // 18.7 deg
   EXPECT_LT(max_dz, 0.03);
   EXPECT_LT((sut.odometry().position_m - goal).norm(), 1e-4);
 }
@@ -98,7 +98,8 @@ TEST(Multirotor, TracksACircleWithinSixCentimetres) {
       if (k < 1000) continue;
       const ReferenceState r = ref(sut.timeS());
       max_err = std::max(max_err, (sut.odometry().position_m - r.position_m).norm());
-      max_yaw_err = std::max(max_yaw_err, std::abs(std::remainder(sut.odometry().yawRad() - r.yaw_rad, 2 * M_PI)));
+      max_yaw_err =
+          std::max(max_yaw_err, std::abs(std::remainder(sut.odometry().yawRad() - r.yaw_rad, 2 * M_PI)));
     }
     EXPECT_LT(max_err, 0.06) << v << " m/s";
     EXPECT_LT(max_yaw_err, 0.1) << v << " m/s";
@@ -167,7 +168,8 @@ TEST(Multirotor, IsDeterministicAndAdvancesOnTheStepGrid) {
 TEST(Multirotor, RejectsBadParameters) {
   MultirotorParams p;
   p.max_rotor_thrust_n = 2.0;  // 12 N cannot lift 1.568 kg
-  EXPECT_FALSE(Multirotor::create(p, LeeGains{}, VehicleSimParams{}, Multirotor::hoverAt({0, 0, 1}, 0)).isOk());
+  EXPECT_FALSE(
+      Multirotor::create(p, LeeGains{}, VehicleSimParams{}, Multirotor::hoverAt({0, 0, 1}, 0)).isOk());
   LeeGains g;
   g.attitude_n_m_rad.x() = 0.0;
   EXPECT_FALSE(Multirotor::create({}, g, VehicleSimParams{}, Multirotor::hoverAt({0, 0, 1}, 0)).isOk());

@@ -4,13 +4,12 @@
 #include <cstdio>
 #include <cstdlib>
 
-#define SCROLLGRID_CHECK(cond, msg)                                              \
-  do {                                                                           \
-    if (!(cond)) {                                                               \
-      std::fprintf(stderr, "%s:%d: CHECK failed: %s: %s\n", __FILE__, __LINE__, \
-                   #cond, msg);                                                  \
-      std::abort();                                                              \
-    }                                                                            \
+#define SCROLLGRID_CHECK(cond, msg)                                                          \
+  do {                                                                                       \
+    if (!(cond)) {                                                                           \
+      std::fprintf(stderr, "%s:%d: CHECK failed: %s: %s\n", __FILE__, __LINE__, #cond, msg); \
+      std::abort();                                                                          \
+    }                                                                                        \
   } while (0)
 
 #ifdef NDEBUG

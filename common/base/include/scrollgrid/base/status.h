@@ -32,8 +32,8 @@ class [[nodiscard]] Status {
 template <class T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : v_(std::move(value)) {}           // NOLINT: implicit on purpose
-  Result(Status error) : v_(std::move(error)) {       // NOLINT: implicit on purpose
+  Result(T value) : v_(std::move(value)) {}      // NOLINT: implicit on purpose
+  Result(Status error) : v_(std::move(error)) {  // NOLINT: implicit on purpose
     SCROLLGRID_CHECK(!std::get<Status>(v_).isOk(), "Result built from an ok Status");
   }
   bool isOk() const { return std::holds_alternative<T>(v_); }

@@ -22,8 +22,8 @@ struct ScrollStep {
 };
 
 struct MapDelta {
-  std::vector<ScrollStep> scrolls;               // in the order they happened
-  std::vector<occupancy::CellChange> changes;    // flips and scroll state changes, any order, repeats allowed
+  std::vector<ScrollStep> scrolls;             // in the order they happened
+  std::vector<occupancy::CellChange> changes;  // flips and scroll state changes, any order, repeats allowed
 
   // Appends a scroll and its fine-to-coarse state changes.
   void addScroll(const occupancy::ScrollReport& report);
@@ -38,9 +38,9 @@ struct MapDelta {
 // cells ("blocks"): a block is the coarsest cell and every finer cell inside it. A consumer copies the
 // cells of the flagged blocks (all levels) and nothing else. Plain data, for a message.
 struct ChangeMask {
-  bool full = false;             // everything may have changed (first update, resynchronisation)
+  bool full = false;  // everything may have changed (first update, resynchronisation)
   int coarsest_level = 0;
-  Index3 dims_cells{0, 0, 0};    // of one level
+  Index3 dims_cells{0, 0, 0};     // of one level
   Index3 coarse_offset{0, 0, 0};  // offset of the coarsest level when the mask was made
   // One byte per coarsest cell in grid order (gx * dy + gy) * dz + gz, g = V - coarse_offset; 1 = changed.
   std::vector<std::uint8_t> blocks;

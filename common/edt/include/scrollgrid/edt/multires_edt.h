@@ -27,7 +27,7 @@
 namespace scrollgrid::edt {
 
 struct EdtOptions {
-  double truncation_m = 1.0;        // distances saturate here (the baseline's 1.0 m)
+  double truncation_m = 1.0;         // distances saturate here (the baseline's 1.0 m)
   bool unknown_is_obstacle = false;  // obstacles: occupied cells, and unknown ones too when true
   // Keep the per-axis grids (after z, after x) that the incremental update needs. Without them only
   // computeBatch is available and memory is one float grid.
@@ -55,9 +55,9 @@ struct DistanceState {
 enum class EwokVariant : std::uint8_t { kFaithful, kCorrect };
 
 struct UpdateStats {
-  long long lines = 0;     // line segments scanned, all passes
-  long long vertices = 0;  // line vertices gathered, all passes
-  bool batch = false;      // the update fell back to (or was) a full recompute
+  long long lines = 0;              // line segments scanned, all passes
+  long long vertices = 0;           // line vertices gathered, all passes
+  bool batch = false;               // the update fell back to (or was) a full recompute
   std::array<double, 3> pass_ms{};  // wall time of the z, x and y passes
 };
 
@@ -84,10 +84,13 @@ class MultiresEdt {
                     EwokVariant variant);
 
   // --- cell values ---
-  float squaredDistanceM2(int level, const Index3& cell) const { return dist_sq_[geometry_.levelIndex(level, cell)]; }
+  float squaredDistanceM2(int level, const Index3& cell) const {
+    return dist_sq_[geometry_.levelIndex(level, cell)];
+  }
   double distanceM(int level, const Index3& cell) const;
   std::span<const float> levelSquaredM2(int level) const {
-    return {dist_sq_.data() + static_cast<std::size_t>(level) * geometry_.cellsPerLevel(), geometry_.cellsPerLevel()};
+    return {dist_sq_.data() + static_cast<std::size_t>(level) * geometry_.cellsPerLevel(),
+            geometry_.cellsPerLevel()};
   }
 
   // --- queries (docs/EDT.md, "Queries") ---
@@ -110,10 +113,10 @@ class MultiresEdt {
   // Per axis and per starting level k: the vertices of a line, sorted by position along the axis.
   struct LineTemplate {
     std::vector<std::int8_t> level;
-    std::vector<std::uint32_t> a_mem;   // level base + wrapped scan-axis part of the memory index
-    std::vector<std::uint32_t> a_grid;  // v - o^j along the scan axis: index into a slab or local row
+    std::vector<std::uint32_t> a_mem;    // level base + wrapped scan-axis part of the memory index
+    std::vector<std::uint32_t> a_grid;   // v - o^j along the scan axis: index into a slab or local row
     std::vector<std::int32_t> a_coarse;  // coarsest-level world coordinate along the scan axis
-    std::vector<double> pos_m;          // cell centre along the scan axis, from the outer window's low edge
+    std::vector<double> pos_m;           // cell centre along the scan axis, from the outer window's low edge
     // Runs of consecutive vertices of one level: [run_begin[r], run_begin[r + 1]) at run_level[r].
     std::vector<int> run_begin;
     std::vector<int> run_level;
@@ -124,10 +127,10 @@ class MultiresEdt {
   };
   struct Line {
     int level = 0;
-    bool own = true;  // false: a virtual line of a covered cross-section, for its far cells
+    bool own = true;   // false: a virtual line of a covered cross-section, for its far cells
     bool leaf = true;  // no finer lines below: its own-level cells are written directly, not merged
-    std::array<std::uint32_t, grid::kMaxLevels> cross_mem{};   // wrapped cross part per level >= level
-    std::array<std::uint32_t, grid::kMaxLevels> cross_slab{};  // slab row start per level >= level
+    std::array<std::uint32_t, grid::kMaxLevels> cross_mem{};    // wrapped cross part per level >= level
+    std::array<std::uint32_t, grid::kMaxLevels> cross_slab{};   // slab row start per level >= level
     std::array<std::uint32_t, grid::kMaxLevels> cross_local{};  // row start in local_ (batch x, y passes)
   };
   // Which pass: 0 = z (L1 on occupancy), 1 = x, 2 = y (lower envelopes).
@@ -172,15 +175,15 @@ class MultiresEdt {
   std::vector<float> dzx_sq_;   // after the x pass (incremental)
 
   std::array<std::array<LineTemplate, grid::kMaxLevels>, 3> templates_;
-  std::vector<Line> lines_;        // lines of the current group, Morton order
-  std::vector<float> slab_;        // merge buffer of the current group
-  std::vector<float> local_;       // one coarse cross row of the grid, scan axis contiguous (batch)
+  std::vector<Line> lines_;   // lines of the current group, Morton order
+  std::vector<float> slab_;   // merge buffer of the current group
+  std::vector<float> local_;  // one coarse cross row of the grid, scan axis contiguous (batch)
   std::array<std::array<std::uint32_t, grid::kMaxLevels>, 3> local_offset_{};  // per pass, per level
-  std::vector<double> env_pos_;    // envelope scratch
+  std::vector<double> env_pos_;                                                // envelope scratch
   std::vector<double> env_f_;
   std::vector<double> env_z_;
   std::vector<int> env_v_;
-  std::vector<double> l1_fw_;      // L1 scratch
+  std::vector<double> l1_fw_;            // L1 scratch
   std::vector<std::uint8_t> changed_a_;  // coarse scan-axis cells that changed in the current group
   std::vector<std::uint8_t> marks_;      // dilated indicator column of the current group
   // Coarsest-level indicators (one byte per coarsest cell, wrapIndex order): which outputs of each

@@ -11,7 +11,9 @@ struct Box {
   Index3 hi{0, 0, 0};  // exclusive
 
   bool empty() const { return (hi.array() <= lo.array()).any(); }
-  bool contains(const Index3& v) const { return (v.array() >= lo.array()).all() && (v.array() < hi.array()).all(); }
+  bool contains(const Index3& v) const {
+    return (v.array() >= lo.array()).all() && (v.array() < hi.array()).all();
+  }
   long long volume() const {
     if (empty()) return 0;
     const Index3 s = hi - lo;

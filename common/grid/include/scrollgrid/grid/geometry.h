@@ -7,12 +7,13 @@
 // o^l <= v < o^l + d. All levels are centred from the same finest cell c0 of the robot:
 // o^l = (c0 >> l) - d/2, so window l always nests inside window l+1.
 
-#include <Eigen/Core>
 #include <array>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
+
+#include <Eigen/Core>
 
 #include "scrollgrid/base/status.h"
 
@@ -127,7 +128,9 @@ class Geometry {
   Point3 cellCentreM(int level, const Index3& v) const {
     return (v.cast<double>().array() + 0.5).matrix() * cellSizeM(level);
   }
-  Index3 cellOf(int level, const Point3& p_m) const { return parentOf(fineCellOf(p_m, finest_cell_inv_), level); }
+  Index3 cellOf(int level, const Point3& p_m) const {
+    return parentOf(fineCellOf(p_m, finest_cell_inv_), level);
+  }
 
   // World coordinate of the cell stored at grid coordinate g (0 <= g < d) of level l, g = v - o^l.
   Index3 cellAtGrid(int level, const Index3& g) const { return g + offsets_[level]; }

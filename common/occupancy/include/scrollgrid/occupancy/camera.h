@@ -2,9 +2,10 @@
 // Disparity images and the pinhole stereo camera model that turns them into points (optical frame:
 // z forward, x right, y down).
 
-#include <Eigen/Geometry>
 #include <cstdint>
 #include <span>
+
+#include <Eigen/Geometry>
 
 #include "scrollgrid/base/status.h"
 
@@ -17,12 +18,14 @@ struct StereoCameraModel {
   double baseline_m = 0.11;
   double cx_px = 79.5;
   double cy_px = 59.5;
-  double min_disparity_px = 0.5;  // smaller disparities (farther points) are invalid
-  double max_disparity_px = 64.0; // larger disparities (nearer points) are invalid
+  double min_disparity_px = 0.5;   // smaller disparities (farther points) are invalid
+  double max_disparity_px = 64.0;  // larger disparities (nearer points) are invalid
 
   Status validate() const;
   double depthM(float disparity_px) const { return focal_px * baseline_m / disparity_px; }
-  bool isValidDisparity(float d) const { return d >= min_disparity_px && d <= max_disparity_px; }  // false for NaN
+  bool isValidDisparity(float d) const {
+    return d >= min_disparity_px && d <= max_disparity_px;
+  }  // false for NaN
 };
 
 // A row-major disparity image (pixels) with its camera model and the camera pose world_T_camera.

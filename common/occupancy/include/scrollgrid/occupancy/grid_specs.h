@@ -1,10 +1,9 @@
 #pragma once
 // The four grids of the thesis's tables, finest cell 0.15 m.
 
+#include <optional>
 #include <string>
 #include <vector>
-
-#include <optional>
 
 #include "scrollgrid/occupancy/occupancy_grid.h"
 

@@ -16,10 +16,10 @@ inline constexpr double kLogOddsPerStep = 0.05;
 enum class CellState : std::uint8_t { kFree = 0, kUnknown = 1, kOccupied = 2 };
 
 struct OccupancyParams {
-  int hit_steps = 17;           // +0.85 log-odds per hit
-  int miss_steps = 8;           // -0.40 log-odds per miss
-  std::uint8_t clamp_min = 88;  // -2.0 log-odds (OctoMap clamping_thres_min 0.12)
-  std::uint8_t clamp_max = 198; // +3.5 log-odds (OctoMap clamping_thres_max 0.97)
+  int hit_steps = 17;            // +0.85 log-odds per hit
+  int miss_steps = 8;            // -0.40 log-odds per miss
+  std::uint8_t clamp_min = 88;   // -2.0 log-odds (OctoMap clamping_thres_min 0.12)
+  std::uint8_t clamp_max = 198;  // +3.5 log-odds (OctoMap clamping_thres_max 0.97)
   // State thresholds: occupied if value > occupied_above, free if value < free_below, else unknown.
   std::uint8_t occupied_above = kUnknown;
   std::uint8_t free_below = kUnknown;
@@ -36,7 +36,8 @@ struct OccupancyParams {
   Status validate() const;
 
   CellState state(std::uint8_t v) const {
-    return v > occupied_above ? CellState::kOccupied : (v < free_below ? CellState::kFree : CellState::kUnknown);
+    return v > occupied_above ? CellState::kOccupied
+                              : (v < free_below ? CellState::kFree : CellState::kUnknown);
   }
   std::uint8_t applyHit(std::uint8_t v) const {
     if (v >= clamp_max) return v;

@@ -59,9 +59,9 @@ struct ScrollReport {
 };
 
 struct UpdateReport {
-  int rays = 0;           // rays cast (valid pixels or points, duplicates of an end cell skipped)
-  int skipped = 0;        // invalid pixels or non-finite points
-  int cells_updated = 0;  // distinct cells updated once each
+  int rays = 0;                     // rays cast (valid pixels or points, duplicates of an end cell skipped)
+  int skipped = 0;                  // invalid pixels or non-finite points
+  int cells_updated = 0;            // distinct cells updated once each
   std::vector<CellChange> flipped;  // cells whose state changed, with their new value
 };
 
@@ -98,7 +98,9 @@ class OccupancyGrid {
   Result<UpdateReport> integratePoints(const Point3& sensor_origin_m, std::span<const Point3> points_m);
 
   // --- cell access ---
-  std::uint8_t value(int level, const Index3& cell) const { return cells_[geometry_.levelIndex(level, cell)]; }
+  std::uint8_t value(int level, const Index3& cell) const {
+    return cells_[geometry_.levelIndex(level, cell)];
+  }
   CellState state(int level, const Index3& cell) const { return params().state(value(level, cell)); }
   // The owner cell of the finest cell v0 and its value; level -1 outside the outer window.
   int ownerOf(const Index3& v0, Index3* owner_cell) const;
@@ -108,7 +110,8 @@ class OccupancyGrid {
   Status setValue(int level, const Index3& cell, std::uint8_t value);
   // Storage of one level in circular-buffer order (geometry().wrapIndex).
   std::span<const std::uint8_t> levelCells(int level) const {
-    return {cells_.data() + static_cast<std::size_t>(level) * geometry_.cellsPerLevel(), geometry_.cellsPerLevel()};
+    return {cells_.data() + static_cast<std::size_t>(level) * geometry_.cellsPerLevel(),
+            geometry_.cellsPerLevel()};
   }
 
   // --- state export / import (keyframes) ---
@@ -131,9 +134,9 @@ class OccupancyGrid {
 
   OccupancyGridOptions options_;
   grid::Geometry geometry_;
-  std::vector<std::uint8_t> cells_;  // all levels, level-major, circular order within a level
-  std::vector<std::uint8_t> flags_;  // per image: 0 untouched, kMissFlag, kHitFlag
-  std::vector<std::uint32_t> touched_;  // levelIndex of every flagged cell, in first-touch order
+  std::vector<std::uint8_t> cells_;      // all levels, level-major, circular order within a level
+  std::vector<std::uint8_t> flags_;      // per image: 0 untouched, kMissFlag, kHitFlag
+  std::vector<std::uint32_t> touched_;   // levelIndex of every flagged cell, in first-touch order
   std::vector<std::uint64_t> end_keys_;  // scratch for skipping duplicate end cells along an image row
 };
 

@@ -1,8 +1,9 @@
 #pragma once
 // Camera poses and ideal disparity images rendered by ray casting the true forest geometry.
 
-#include <Eigen/Geometry>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "scrollgrid/occupancy/camera.h"
 #include "scrollgrid/sim/forest.h"

@@ -15,8 +15,8 @@ namespace scrollgrid::sim {
 struct ClassErrorStats {
   long long pixels = 0;
   long long invalid = 0;
-  std::vector<float> errors;     // measured - true of the valid pixels; kNoTruth: the measured disparity
-  std::vector<float> of_max;     // measured / the camera's maximum disparity of the valid pixels (not kNoTruth)
+  std::vector<float> errors;  // measured - true of the valid pixels; kNoTruth: the measured disparity
+  std::vector<float> of_max;  // measured / the camera's maximum disparity of the valid pixels (not kNoTruth)
   std::vector<float> fg_errors;  // measured - the largest true disparity of the 3x3 neighbourhood
 
   double invalidFraction() const { return pixels ? static_cast<double>(invalid) / pixels : 0.0; }
@@ -53,9 +53,9 @@ class DisparityComparison {
 NoisyDisparityParams fitNoisyParams(const DisparityComparison& sgbm, const PixelClassParams& classes = {});
 
 struct CalibrationParams {
-  int frames = 20;               // views, spread over forests (frames_per_forest each)
+  int frames = 20;  // views, spread over forests (frames_per_forest each)
   int frames_per_forest = 5;
-  ForestParams forest;           // its seed is the first forest's, then +1 per forest
+  ForestParams forest;  // its seed is the first forest's, then +1 per forest
   MissionParams mission;
   DisparityCameraConfig camera;  // mode is ignored: sgbm, noisy (fitted) and noisy (camera.noisy) all run
   double min_clearance_m = 0.6;  // views only where a vehicle could be
@@ -64,12 +64,12 @@ struct CalibrationParams {
 };
 
 struct CalibrationResult {
-  DisparityComparison sgbm;      // SGBM mode against the truth
-  NoisyDisparityParams fitted;   // fitNoisyParams(sgbm)
-  DisparityComparison noisy;     // the noisy mode with `fitted` on the same views
-  DisparityComparison preset;    // the noisy mode with params.camera.noisy (e.g. calibrated()) on them
+  DisparityComparison sgbm;     // SGBM mode against the truth
+  NoisyDisparityParams fitted;  // fitNoisyParams(sgbm)
+  DisparityComparison noisy;    // the noisy mode with `fitted` on the same views
+  DisparityComparison preset;   // the noisy mode with params.camera.noisy (e.g. calibrated()) on them
   double sgbm_render_ms = 0.0, sgbm_match_ms = 0.0, sgbm_downsample_ms = 0.0;  // mean per frame
-  double noisy_ms = 0.0, ideal_ms = 0.0;                                         // mean per frame
+  double noisy_ms = 0.0, ideal_ms = 0.0;                                       // mean per frame
 };
 
 Result<CalibrationResult> calibrateNoisyModel(const CalibrationParams& params);

@@ -8,13 +8,14 @@
 // Every mode returns the thesis's 160x120 image (thesisDisparityCamera(): f = 448.1 / 4.7 px, so the
 // 80 deg horizontal FOV is kept), with NaN for invalid pixels.
 
-#include <Eigen/Geometry>
 #include <array>
 #include <memory>
 #include <random>
 #include <span>
 #include <string_view>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "scrollgrid/base/status.h"
 #include "scrollgrid/occupancy/camera.h"
@@ -36,7 +37,8 @@ struct DisparityImage {
   occupancy::DisparityFrame frame() const { return {disparity_px, camera, world_T_camera}; }
 };
 
-// What a pixel of the 160x120 image sees, from the true disparity; the noisy model draws its errors per class.
+// What a pixel of the 160x120 image sees, from the true disparity; the noisy model draws its errors per
+// class.
 enum class PixelClass : std::uint8_t {
   kOutsideFov,  // outside the VI-Sensor's image (the 160x120 image is taller than 752x480 at 1/4.7)
   kLeftBorder,  // within SGBM's search range of the left border: never matched
@@ -51,12 +53,14 @@ std::string_view toString(PixelClass c);
 
 struct PixelClassParams {
   bool mask_outside_sensor_fov = true;
-  int left_border_columns = 14;  // 64 / 4.7 (and 32 / 2.35): columns whose footprint lies left of SGBM's range
+  int left_border_columns =
+      14;  // 64 / 4.7 (and 32 / 2.35): columns whose footprint lies left of SGBM's range
   double edge_threshold_px = 0.5;  // a neighbour differing by more is a discontinuity
 };
 
 // The class of every pixel of `truth` (true disparity in camera's pixels, NaN where nothing is seen).
-std::vector<PixelClass> classifyPixels(std::span<const float> truth, const occupancy::StereoCameraModel& camera,
+std::vector<PixelClass> classifyPixels(std::span<const float> truth,
+                                       const occupancy::StereoCameraModel& camera,
                                        const PixelClassParams& params);
 // True where the centre of pixel (u, v) of `camera` projects inside the VI-Sensor's 752x480 image.
 bool insideSensorFov(const occupancy::StereoCameraModel& camera, int u, int v);
@@ -70,14 +74,14 @@ struct Quantiles5 {
 
 // How SGBM treats a pixel of one class (160x120 px), relative to its true disparity d.
 struct ClassErrorModel {
-  double invalid = 0.0;   // probability of an invalid pixel (kNoTruth: of no spurious disparity)
-  double bias_px = 0.0;   // core error: d + bias + N(0, sigma)
+  double invalid = 0.0;  // probability of an invalid pixel (kNoTruth: of no spurious disparity)
+  double bias_px = 0.0;  // core error: d + bias + N(0, sigma)
   double sigma_px = 0.0;
-  double outlier = 0.0;   // probability a valid pixel is a gross error instead (grossThresholdPx() from
-                          // the core)
-  double fatten = 0.0;    // of the gross errors at pixels whose 3x3 neighbourhood holds a nearer surface (by
-                          // more than the gross threshold), the share that take that surface's disparity plus
-                          // kInterior's core noise: SGBM's foreground fattening at edges and occlusions
+  double outlier = 0.0;  // probability a valid pixel is a gross error instead (grossThresholdPx() from
+                         // the core)
+  double fatten = 0.0;   // of the gross errors at pixels whose 3x3 neighbourhood holds a nearer surface (by
+                         // more than the gross threshold), the share that take that surface's disparity plus
+                         // kInterior's core noise: SGBM's foreground fattening at edges and occlusions
   // The other gross errors: measured - d in px. kTooNear: measured / max disparity (SGBM cannot report
   // more than its range). kNoTruth: the spurious disparity in px.
   Quantiles5 gross{{0.0, 0.0, 0.0, 0.0, 0.0}};
@@ -155,7 +159,7 @@ class SgbmDisparitySource final : public DisparitySource {
   DisparityImage render(const Eigen::Isometry3d& world_T_camera) override;
   DisparityMode mode() const override { return DisparityMode::kSgbm; }
   const Timing& lastTiming() const { return timing_; }
-  const StereoPair& lastPair() const { return pair_; }                      // the pair behind the last image
+  const StereoPair& lastPair() const { return pair_; }                   // the pair behind the last image
   const std::vector<float>& lastFullDisparity() const { return full_; }  // SGBM at the pair's resolution
 
  private:

@@ -3,10 +3,11 @@
 // each a vertical trunk cylinder with a conical crown, one of six shapes scaled by s ~ U(0.3, 1); a ground
 // plane at z = 0. Exact clearance and ray queries against this true geometry.
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <optional>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "scrollgrid/base/status.h"
 
@@ -20,11 +21,12 @@ struct Tree {
   double height_m = 12.0;       // top of trunk and crown
   double crown_base_m = 2.0;    // crown from here to height_m
   double crown_radius_m = 3.0;  // at the crown base, narrowing linearly to 0 at the top
-  int shape = 0;                // index into the six shapes (texture variety; geometry is in the fields above)
-  double scale = 1.0;           // s of the shape this tree was made from
-  double yaw_rad = 0.0;         // uniform, as forest_gen; the geometry is symmetric, the bark texture is not
+  int shape = 0;         // index into the six shapes (texture variety; geometry is in the fields above)
+  double scale = 1.0;    // s of the shape this tree was made from
+  double yaw_rad = 0.0;  // uniform, as forest_gen; the geometry is symmetric, the bark texture is not
 
-  // Radius of the tree's horizontal cross-section at height z_m (trunk or crown, whichever is wider); 0 above.
+  // Radius of the tree's horizontal cross-section at height z_m (trunk or crown, whichever is wider); 0
+  // above.
   double radiusAtHeightM(double z_m) const;
 };
 
@@ -36,8 +38,8 @@ inline constexpr int kNumTreeShapes = 6;
 const TreeShape& treeShape(int index);
 
 struct ForestParams {
-  double side_m = 50.0;        // square [0, side] x [0, side]
-  double density_per_m2 = 0.1; // trees per square metre
+  double side_m = 50.0;         // square [0, side] x [0, side]
+  double density_per_m2 = 0.1;  // trees per square metre
   double min_scale = 0.3;
   double max_scale = 1.0;
   std::uint64_t seed = 1;
@@ -50,10 +52,10 @@ struct ForestParams {
 enum class SurfaceKind { kGround, kTrunk, kCrown };
 
 struct RayHit {
-  double t_m = 0.0;                 // distance along the unit ray direction
+  double t_m = 0.0;  // distance along the unit ray direction
   SurfaceKind kind = SurfaceKind::kGround;
-  int tree = -1;                    // index into trees(), -1 for the ground
-  Point3 normal{0.0, 0.0, 1.0};     // outward unit normal at the hit (meaningless for a ray starting inside)
+  int tree = -1;                 // index into trees(), -1 for the ground
+  Point3 normal{0.0, 0.0, 1.0};  // outward unit normal at the hit (meaningless for a ray starting inside)
 };
 
 class Forest {
@@ -63,8 +65,8 @@ class Forest {
 
   const std::vector<Tree>& trees() const { return trees_; }
   double sideM() const { return side_m_; }
-  // Signed distance from p to the nearest tree surface (negative inside a tree); the ground is not an obstacle
-  // here (its clearance is p.z()).
+  // Signed distance from p to the nearest tree surface (negative inside a tree); the ground is not an
+  // obstacle here (its clearance is p.z()).
   double clearanceM(const Point3& p) const;
   // Index of the tree nearest to p (by clearanceM), -1 when there are none.
   int nearestTree(const Point3& p) const;
@@ -74,7 +76,8 @@ class Forest {
   // The same with what was hit.
   std::optional<RayHit> raycastHit(const Point3& origin, const Point3& dir, double max_range_m) const;
   // raycastHit testing every tree, without the spatial index (the oracle of the index in tests).
-  std::optional<RayHit> raycastHitBruteForce(const Point3& origin, const Point3& dir, double max_range_m) const;
+  std::optional<RayHit> raycastHitBruteForce(const Point3& origin, const Point3& dir,
+                                             double max_range_m) const;
   double maxTreeHeightM() const { return max_height_m_; }
 
  private:

@@ -16,14 +16,14 @@ struct MissionParams {
   // trunks only (0.5 m) and mostly crowns (1.5 m); the ground is then 1.0 m away, beyond the planner's
   // collision distance tau_d = 0.5 m, so it is seen and mapped but does not push the trajectory.
   double altitude_m = 1.0;
-  double margin_m = 5.0;          // start at x = -margin, goal at x = side + margin
-  double min_clearance_m = 2.0;   // start and goal at least this far from every tree surface
+  double margin_m = 5.0;         // start at x = -margin, goal at x = side + margin
+  double min_clearance_m = 2.0;  // start and goal at least this far from every tree surface
   // Lateral position of the line; unset: drawn from U(lateral_lo * side, lateral_hi * side) with seed.
   std::optional<double> y_m;
   double lateral_lo = 0.25;
   double lateral_hi = 0.75;
   std::uint64_t seed = 1;
-  double search_step_m = 0.25;    // when start or goal lacks clearance, try y +- k * step, nearest first
+  double search_step_m = 0.25;  // when start or goal lacks clearance, try y +- k * step, nearest first
   Status validate() const;
 };
 

@@ -15,16 +15,16 @@
 namespace scrollgrid::sim {
 
 struct RunMonitorParams {
-  double robot_radius_m = 0.35;                     // collision radius of the outcome
+  double robot_radius_m = 0.35;                         // collision radius of the outcome
   std::vector<double> report_radii_m{0.25, 0.35, 0.5};  // collision flags reported besides
   double goal_tolerance_m = 0.5;
-  double v_max_m_s = 2.0;                           // of the run; sets the timeout
-  double timeout_factor = 3.0;                      // timeout = factor * distance / v_max + slack
+  double v_max_m_s = 2.0;       // of the run; sets the timeout
+  double timeout_factor = 3.0;  // timeout = factor * distance / v_max + slack
   double timeout_slack_s = 10.0;
   // The ground (z = 0) counts as an obstacle: a vehicle below the robot radius has hit it. The thesis's
   // definition names trees only; the ground clearance is reported separately either way.
   bool ground_is_obstacle = true;
-  double clearance_tolerance_m = 0.001;             // accuracy of the minimum clearance along segments
+  double clearance_tolerance_m = 0.001;  // accuracy of the minimum clearance along segments
   Status validate() const;
 };
 
@@ -33,15 +33,15 @@ std::string_view toString(RunOutcome outcome);
 
 struct RunMetrics {
   RunOutcome outcome = RunOutcome::kInProgress;
-  double outcome_time_s = 0.0;       // when the outcome was decided, from the first sample
-  double elapsed_s = 0.0;            // first to last sample
+  double outcome_time_s = 0.0;  // when the outcome was decided, from the first sample
+  double elapsed_s = 0.0;       // first to last sample
   double path_length_m = 0.0;
-  double min_clearance_m = 0.0;      // to trees and (if an obstacle) the ground, along the path (within
-                                     // clearance_tolerance_m where below the largest radius + 1 m)
+  double min_clearance_m = 0.0;  // to trees and (if an obstacle) the ground, along the path (within
+                                 // clearance_tolerance_m where below the largest radius + 1 m)
   double min_tree_clearance_m = 0.0;
   double min_ground_clearance_m = 0.0;  // lowest altitude
   double min_goal_distance_m = 0.0;
-  std::vector<bool> collided;        // per report_radii_m: min_clearance_m < radius at any time
+  std::vector<bool> collided;  // per report_radii_m: min_clearance_m < radius at any time
   // After a collision: the point of least clearance on the first segment that came below robot_radius_m.
   Point3 collision_point_m{0.0, 0.0, 0.0};
   int samples = 0;
@@ -50,7 +50,8 @@ struct RunMetrics {
 class RunMonitor {
  public:
   // The forest must outlive the monitor.
-  static Result<RunMonitor> create(const Forest& forest, const Mission& mission, const RunMonitorParams& params);
+  static Result<RunMonitor> create(const Forest& forest, const Mission& mission,
+                                   const RunMonitorParams& params);
 
   // Adds a sample (times must not decrease); returns the outcome, which is final once not kInProgress.
   // Metrics keep accumulating after the outcome is decided.

@@ -35,7 +35,8 @@ class StraightFlight {
   CameraFrame frame(int k) const;
 
  private:
-  StraightFlight(const StraightFlightParams& params, Forest forest) : params_(params), forest_(std::move(forest)) {}
+  StraightFlight(const StraightFlightParams& params, Forest forest)
+      : params_(params), forest_(std::move(forest)) {}
   StraightFlightParams params_;
   Forest forest_;
 };

@@ -19,7 +19,7 @@ struct SgbmParams {
   int uniqueness_ratio = 10;      // percent
   int speckle_window_size = 100;  // px; 0 disables the speckle filter
   int speckle_range_px = 2;
-  int disp12_max_diff_px = 1;     // left-right consistency; < 0 disables
+  int disp12_max_diff_px = 1;  // left-right consistency; < 0 disables
   int pre_filter_cap = 63;
   // Run OpenCV on one thread (cv::setNumThreads(1), which is process-wide): experiments run parallel jobs on
   // few cores, and REFERENCE.md's timings are single-core.
@@ -37,6 +37,7 @@ std::vector<float> sgbmDisparity(const StereoPair& pair, const SgbmParams& param
 // scaled by dst.focal / src.focal, or NaN when fewer than min_valid_fraction of them are valid, when the
 // footprint's centre lies outside the source image, or when the result is outside dst's disparity range.
 std::vector<float> downsampleDisparity(std::span<const float> src, const PinholeCamera& src_cam,
-                                       const occupancy::StereoCameraModel& dst, double min_valid_fraction = 0.5);
+                                       const occupancy::StereoCameraModel& dst,
+                                       double min_valid_fraction = 0.5);
 
 }  // namespace scrollgrid::sim

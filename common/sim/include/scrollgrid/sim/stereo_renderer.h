@@ -3,10 +3,11 @@
 // against the true geometry, procedural textures (bark, foliage, ground, sky), Lambertian shading under a
 // fixed sun, Gaussian pixel noise of sigma 0.007 of full scale, 8-bit.
 
-#include <Eigen/Geometry>
 #include <cstdint>
 #include <random>
 #include <vector>
+
+#include <Eigen/Geometry>
 
 #include "scrollgrid/base/status.h"
 #include "scrollgrid/sim/forest.h"
@@ -18,10 +19,10 @@ namespace scrollgrid::sim {
 struct ViSensor {
   static constexpr int kWidthPx = 752;
   static constexpr int kHeightPx = 480;
-  static constexpr double kFocalPx = 448.1;   // horizontal FOV 80 deg
+  static constexpr double kFocalPx = 448.1;  // horizontal FOV 80 deg
   static constexpr double kBaselineM = 0.11;
   static constexpr double kPixelNoiseSigma = 0.007;  // of full scale
-  static constexpr int kNumDisparities = 64;  // minimum range f B / 64 = 0.77 m
+  static constexpr int kNumDisparities = 64;         // minimum range f B / 64 = 0.77 m
   static constexpr double kPitchDownRad = 0.1;
   static constexpr double kForwardOffsetM = 0.1;
 };
@@ -47,7 +48,7 @@ struct GreyImage {
 
 struct StereoPair {
   GreyImage left, right;
-  PinholeCamera camera;                    // both cameras (rectified, identical intrinsics)
+  PinholeCamera camera;                      // both cameras (rectified, identical intrinsics)
   double baseline_m = ViSensor::kBaselineM;  // the right camera sits baseline_m along the left's +x
   Eigen::Isometry3d world_T_left = Eigen::Isometry3d::Identity();
 };
@@ -59,10 +60,10 @@ struct StereoRenderParams {
   double baseline_m = ViSensor::kBaselineM;
   double pixel_noise_sigma = ViSensor::kPixelNoiseSigma;  // fraction of full scale (255), per pixel and image
   double max_range_m = 400.0;                             // beyond: sky
-  Eigen::Vector3d sun_direction{0.35, 0.25, 0.9};          // towards the sun, normalised on use
-  double ambient = 0.45;                                   // share of light that does not depend on the normal
+  Eigen::Vector3d sun_direction{0.35, 0.25, 0.9};         // towards the sun, normalised on use
+  double ambient = 0.45;                                  // share of light that does not depend on the normal
   TextureParams texture;
-  std::uint64_t seed = 1;                                  // of the pixel noise
+  std::uint64_t seed = 1;  // of the pixel noise
   Status validate() const;
 };
 

@@ -3,8 +3,9 @@
 // cameras of a pair see the same pattern on a surface (what stereo matching needs) and distant surfaces fade
 // to their mean instead of aliasing.
 
-#include <Eigen/Core>
 #include <cstdint>
+
+#include <Eigen/Core>
 
 #include "scrollgrid/sim/forest.h"
 
@@ -29,7 +30,8 @@ struct TextureParams {
   std::uint32_t seed = 7;
 };
 
-// Albedo in [0, 1] of the surface at `hit` (a hit of `forest`), at point p_m, seen with footprint_m per pixel.
+// Albedo in [0, 1] of the surface at `hit` (a hit of `forest`), at point p_m, seen with footprint_m per
+// pixel.
 double surfaceAlbedo(const Forest& forest, const RayHit& hit, const Point3& p_m, double footprint_m,
                      const TextureParams& params);
 

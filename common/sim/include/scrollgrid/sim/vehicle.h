@@ -5,9 +5,10 @@
 // and yaw sampled from a reference trajectory, as the baseline's controller tracks the planner's spline.
 // docs/SIMULATOR.md says what is modelled and what is not.
 
-#include <Eigen/Geometry>
 #include <array>
 #include <functional>
+
+#include <Eigen/Geometry>
 
 #include "scrollgrid/base/status.h"
 
@@ -42,9 +43,9 @@ struct MultirotorParams {
   double mass_kg = 1.568;
   Eigen::Vector3d inertia_kg_m2{0.0348, 0.0459, 0.0977};  // diagonal
   double arm_length_m = 0.215;
-  int num_rotors = 6;                 // evenly spaced, the first at 30 deg, alternating spin
-  double max_rotor_thrust_n = 6.0;    // 6 x 6 N = 36 N, thrust-to-weight 2.3
-  double moment_constant_m = 0.016;   // yaw reaction torque per newton of rotor thrust
+  int num_rotors = 6;                // evenly spaced, the first at 30 deg, alternating spin
+  double max_rotor_thrust_n = 6.0;   // 6 x 6 N = 36 N, thrust-to-weight 2.3
+  double moment_constant_m = 0.016;  // yaw reaction torque per newton of rotor thrust
   double motor_time_constant_up_s = 0.0125;
   double motor_time_constant_down_s = 0.025;
   // Rotor drag: a force against the velocity component in the rotor plane, the sum over rotors of RotorS's
@@ -66,7 +67,7 @@ struct LeeGains {
 };
 
 struct Wrench {
-  double thrust_n = 0.0;                            // along body z
+  double thrust_n = 0.0;                                 // along body z
   Eigen::Vector3d moment_n_m = Eigen::Vector3d::Zero();  // body frame
 };
 
@@ -118,8 +119,8 @@ class Multirotor {
   long long steps_ = 0;
   double t0_s_ = 0.0;
   Odometry odom_;
-  std::array<double, kMaxRotors> rotor_thrust_n_{};  // current, per rotor
-  std::array<double, kMaxRotors> rotor_cmd_n_{};     // commanded, per rotor
+  std::array<double, kMaxRotors> rotor_thrust_n_{};      // current, per rotor
+  std::array<double, kMaxRotors> rotor_cmd_n_{};         // commanded, per rotor
   Eigen::Matrix<double, 4, Eigen::Dynamic> allocation_;  // rotor thrusts -> (thrust, moment)
   Eigen::Matrix<double, Eigen::Dynamic, 4> allocation_inv_;
   Wrench commanded_;

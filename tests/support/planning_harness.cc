@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "scrollgrid/base/check.h"
+#include "scrollgrid/planning/ewok_planner.h"
 
 namespace scrollgrid::test {
 namespace {
@@ -109,6 +110,20 @@ std::vector<TickSnapshot> recordTicks(const planning::Planner& fresh_planner, co
                     out.push_back(TickSnapshot{p.clone(), s, c});
                   });
   return out;
+}
+
+planning::GuidedOptions deterministicGuided() {
+  planning::GuidedOptions o;
+  o.time_budget_s = 1.0;
+  return o;
+}
+
+std::unique_ptr<planning::Planner> makePlanner(bool guided) {
+  if (guided) {
+    return std::make_unique<planning::GuidedPlanner>(
+        planning::GuidedPlanner::create(deterministicGuided()).value());
+  }
+  return std::make_unique<planning::EwokPlanner>(planning::EwokPlanner::create().value());
 }
 
 }  // namespace scrollgrid::test

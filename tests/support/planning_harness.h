@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "scrollgrid/planning/guided_planner.h"
 #include "scrollgrid/planning/metrics.h"
 #include "scrollgrid/planning/planner.h"
 #include "support/analytic_fields.h"
@@ -58,5 +59,11 @@ struct TickSnapshot {
 };
 std::vector<TickSnapshot> recordTicks(const planning::Planner& fresh_planner, const AnalyticField& map,
                                       const FlightParams& params, int max_ticks);
+
+// The guided planner with a time budget that never binds, so that outcomes depend on the evaluation caps
+// only, not on the load of the machine (the benchmark measures the default budget).
+planning::GuidedOptions deterministicGuided();
+// The ewok planner, or the guided one with deterministicGuided().
+std::unique_ptr<planning::Planner> makePlanner(bool guided);
 
 }  // namespace scrollgrid::test

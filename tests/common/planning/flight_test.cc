@@ -17,18 +17,8 @@
 namespace scrollgrid::planning {
 namespace {
 
-// The guided planner with a time budget that never binds, so that outcomes depend on the evaluation caps
-// only, not on the load of the machine (the benchmark measures the default budget).
-GuidedOptions deterministicGuided() {
-  GuidedOptions o;
-  o.time_budget_s = 1.0;
-  return o;
-}
-
-std::unique_ptr<Planner> makePlanner(bool guided) {
-  if (guided) return std::make_unique<GuidedPlanner>(GuidedPlanner::create(deterministicGuided()).value());
-  return std::make_unique<EwokPlanner>(EwokPlanner::create().value());
-}
+using test::deterministicGuided;
+using test::makePlanner;
 
 test::AnalyticField groundOnly() {
   test::AnalyticField f(1.0);

@@ -23,18 +23,8 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// The guided planner with a time budget that never binds, so that outcomes depend on the evaluation caps
-// only, not on the load of the machine (the benchmark measures the default budget).
-GuidedOptions deterministicGuided() {
-  GuidedOptions o;
-  o.time_budget_s = 1.0;
-  return o;
-}
-
-std::unique_ptr<Planner> makePlanner(bool guided) {
-  if (guided) return std::make_unique<GuidedPlanner>(GuidedPlanner::create(deterministicGuided()).value());
-  return std::make_unique<EwokPlanner>(EwokPlanner::create().value());
-}
+using test::deterministicGuided;
+using test::makePlanner;
 
 LineReference lineAlongX(double length_m = 30.0, double speed = 1.5) {
   return LineReference::create(Vector3(0, 0, 1), Vector3(length_m, 0, 1), speed, 0.0).value();

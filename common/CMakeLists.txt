@@ -5,7 +5,9 @@ add_subdirectory(occupancy)
 add_subdirectory(edt)
 add_subdirectory(sim)
 add_subdirectory(planning)
+add_subdirectory(flight)
 
 # Everything of the core, for executables and tests.
 add_library(scrollgrid_core INTERFACE)
-target_link_libraries(scrollgrid_core INTERFACE scrollgrid::occupancy scrollgrid::edt scrollgrid::sim scrollgrid::planning)
+target_link_libraries(scrollgrid_core INTERFACE scrollgrid::occupancy scrollgrid::edt scrollgrid::sim scrollgrid::planning
+                      scrollgrid::flight)

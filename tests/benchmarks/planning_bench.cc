@@ -1,15 +1,12 @@
 // BM_PlanOptimize/<grid> (faithful ewok planner) and BM_PlanOptimizeBetter/<grid> (guided planner): one
-// full replanning tick (checks, optimisation, clearance check, commit) replayed from snapshots of a
-// closed-loop flight through a forest patch (0.1 trees/m^2, radii 0.2-0.7 m, reference 1.5 m/s).
-//
-// Until the EDT adapter exists these run on the analytic forest field of tests/support (exact distances,
-// truncated at 1 m), seen through each grid's outer extent around the vehicle (outside: the truncation
-// distance): uniform64 +-4.8 m, uniform256 and multires64L3 +-19.2 m, multires64x32L3 +-19.2 m in x, y and
-// +-9.6 m in z. The resolution of the grids is not modelled; they are to run on the real distance
-// field of each grid.
+// full replanning tick (checks, optimisation, clearance check, commit) on the real distance field of each
+// thesis grid: the grid of the synthetic forest flight after its first second (support/forest_flight.h),
+// its EDT (truncated at 1 m) seen through flight::EdtField. Ticks are replayed from snapshots of a
+// closed-loop flight on that field (perfect tracking, reference 1.5 m/s parallel to the forest flight's
+// line, from the free point nearest to the camera's last position).
 //
 // Counters: median_ms / p90_ms / max_ms of the tick itself (steady clock), evals (objective evaluations per
-// tick), fallback (fraction of ticks that braked).
+// tick), fallback (fraction of ticks that braked), ticks (snapshots replayed).
 
 #include <algorithm>
 #include <chrono>
@@ -20,70 +17,63 @@
 
 #include <benchmark/benchmark.h>
 
-#include "scrollgrid/planning/ewok_planner.h"
-#include "scrollgrid/planning/guided_planner.h"
-#include "support/analytic_fields.h"
+#include "scrollgrid/edt/multires_edt.h"
+#include "scrollgrid/flight/edt_field.h"
+#include "scrollgrid/planning/reference.h"
+#include "support/forest_flight.h"
 #include "support/planning_harness.h"
 
 namespace scrollgrid {
 namespace {
 
-constexpr int kSnapshotTicks = 60;
+constexpr int kSnapshotTicks = 16;  // 8 s of flight, 12 m: inside every grid's extent but uniform64's
 
-Eigen::Vector3d gridHalfExtentM(const std::string& key) {
-  if (key == "uniform64") return Eigen::Vector3d::Constant(4.8);
-  if (key == "multires64x32L3") return Eigen::Vector3d(19.2, 19.2, 9.6);
-  return Eigen::Vector3d::Constant(19.2);  // uniform256, multires64L3
-}
+// The grid's distance field and the flight on it, built once per grid.
+struct Scene {
+  edt::MultiresEdt edt;
+  test::FlightParams flight;
+  std::map<bool, std::vector<test::TickSnapshot>> snapshots;  // per planner (guided?)
+};
 
-const test::AnalyticField& forest() {
-  static const test::AnalyticField f = [] {
-    test::ForestPatchParams p;
-    p.x0_m = 2.0;
-    p.x1_m = 48.0;
-    p.y0_m = -10.0;
-    p.y1_m = 10.0;
-    p.density_per_m2 = 0.1;
-    p.keep_clear_m = {Eigen::Vector2d(0.0, 0.0), Eigen::Vector2d(50.0, 0.0)};
-    p.seed = 7;
-    return test::makeForestPatch(p);
-  }();
-  return f;
-}
-
-test::FlightParams flightFor(const std::string& key) {
-  test::FlightParams p;
-  p.start_m = Eigen::Vector3d(0.0, 0.0, 1.0);
-  p.goal_m = Eigen::Vector3d(50.0, 0.0, 1.0);
-  p.map_half_extent_m = gridHalfExtentM(key);
-  return p;
-}
-
-// Snapshots per (planner, grid), recorded once.
-const std::vector<test::TickSnapshot>& snapshots(bool guided, const std::string& key) {
-  static std::map<std::pair<bool, std::string>, std::vector<test::TickSnapshot>> cache;
-  auto it = cache.find({guided, key});
+Scene& scene(const std::string& key) {
+  static std::map<std::string, std::unique_ptr<Scene>> cache;
+  auto it = cache.find(key);
   if (it == cache.end()) {
-    std::unique_ptr<planning::Planner> fresh;
-    if (guided) {
-      fresh = std::make_unique<planning::GuidedPlanner>(planning::GuidedPlanner::create().value());
-    } else {
-      fresh = std::make_unique<planning::EwokPlanner>(planning::EwokPlanner::create().value());
+    const occupancy::OccupancyGrid g = test::warmedForestGrid(key);
+    edt::EdtOptions opt;
+    opt.incremental = false;
+    auto s =
+        std::make_unique<Scene>(Scene{edt::MultiresEdt::create(g.geometry().config(), opt).value(), {}, {}});
+    (void)s->edt.computeBatch(g);
+    // Start near the camera's last position, at the nearest point (sideways) with free space around it.
+    const Eigen::Vector3d camera_m = test::forestFlightFrames()[test::kWarmupFrames - 1].body_position_m;
+    s->flight.start_m = camera_m;
+    for (double dy = 0.0; dy < 5.0; dy += 0.15) {
+      if (s->edt.distanceAt(camera_m + Eigen::Vector3d(0.0, dy, 0.0)) >= 0.9) {
+        s->flight.start_m = camera_m + Eigen::Vector3d(0.0, dy, 0.0);
+        break;
+      }
+      if (s->edt.distanceAt(camera_m - Eigen::Vector3d(0.0, dy, 0.0)) >= 0.9) {
+        s->flight.start_m = camera_m - Eigen::Vector3d(0.0, dy, 0.0);
+        break;
+      }
     }
-    it = cache
-             .emplace(std::make_pair(guided, key),
-                      test::recordTicks(*fresh, forest(), flightFor(key), kSnapshotTicks))
-             .first;
+    s->flight.goal_m = s->flight.start_m + Eigen::Vector3d(40.0, 0.0, 0.0);
+    const flight::EdtField field(s->edt);
+    for (bool guided : {false, true}) {
+      s->snapshots[guided] = test::recordTicks(*test::makePlanner(guided), field, s->flight, kSnapshotTicks);
+    }
+    it = cache.emplace(key, std::move(s)).first;
   }
-  return it->second;
+  return *it->second;
 }
 
 void runTicks(benchmark::State& state, bool guided, const std::string& key) {
-  const std::vector<test::TickSnapshot>& snaps = snapshots(guided, key);
-  const test::FlightParams params = flightFor(key);
+  Scene& sc = scene(key);
+  const std::vector<test::TickSnapshot>& snaps = sc.snapshots.at(guided);
   const planning::LineReference reference =
-      planning::LineReference::create(params.start_m, params.goal_m, params.speed_m_s, 0.0).value();
-  test::MapView view(forest());
+      planning::LineReference::create(sc.flight.start_m, sc.flight.goal_m, sc.flight.speed_m_s, 0.0).value();
+  flight::EdtField field(sc.edt);
   std::vector<double> ms;
   long long evals = 0, fallbacks = 0;
   std::size_t k = 0;
@@ -91,11 +81,10 @@ void runTicks(benchmark::State& state, bool guided, const std::string& key) {
     state.PauseTiming();
     const test::TickSnapshot& s = snaps[k++ % snaps.size()];
     std::unique_ptr<planning::Planner> sut = s.planner->clone();
-    view.setWindow(s.map_centre_m, params.map_half_extent_m);
-    view.setStampS(s.state.time_s);
+    field.setStampS(s.state.time_s);
     state.ResumeTiming();
     const auto t0 = std::chrono::steady_clock::now();
-    Result<planning::TickReport> r = sut->tick(s.state, view, reference);
+    Result<planning::TickReport> r = sut->tick(s.state, field, reference);
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(r.isOk());
     state.PauseTiming();

@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 
 #include "scrollgrid/base/check.h"
+#include "scrollgrid/planning/committed_trajectory.h"
 #include "scrollgrid/planning/ewok_planner.h"
 
 namespace scrollgrid::test {
@@ -17,32 +19,28 @@ double timeoutOf(const FlightParams& p) {
   return p.timeout_s > 0.0 ? p.timeout_s : 3.0 * (p.goal_m - p.start_m).norm() / p.speed_m_s + 10.0;
 }
 
-// Runs the closed loop; calls before_tick(planner, state, map_centre) before every tick.
-template <class BeforeTick>
-FlightResult runFlight(planning::Planner& planner, const AnalyticField& map, const FlightParams& params,
-                       int max_ticks, BeforeTick&& before_tick) {
+// Runs the closed loop: field_for(state) gives the field of each tick, truth judges collisions; calls
+// before_tick(planner, state, map_centre) before every tick.
+template <class FieldFor, class BeforeTick>
+FlightResult runFlight(planning::Planner& planner, FieldFor&& field_for, const planning::DistanceField& truth,
+                       const FlightParams& params, int max_ticks, BeforeTick&& before_tick) {
   FlightResult out;
-  const AnalyticField truth = map.withTruncation(std::numeric_limits<double>::infinity(), true);
-  MapView view(map);
   const double t0 = 0.0;
   const planning::LineReference reference =
       planning::LineReference::create(params.start_m, params.goal_m, params.speed_m_s, t0).value();
   const double timeout = timeoutOf(params);
-  std::vector<planning::Vector3> executed;
-  int order = 6;
-  double dt = 0.5;
+  planning::CommittedTrajectory executed;
   double rest_since = -1.0;
   planning::VehicleState state{t0, params.start_m, Eigen::Vector3d::Zero()};
   for (int n = 0; max_ticks < 0 || n < max_ticks; ++n) {
-    const double t = t0 + n * dt;
+    const double t = t0 + n * 0.5;
     if (n > 0) {
-      const planning::UniformBspline spline(order, dt, t0, executed);
-      state = planning::VehicleState{t, spline.evaluate(t), spline.evaluate(t, 1)};
+      const planning::CommittedTrajectory::Sample s = executed.sample(t);
+      state = planning::VehicleState{t, s.position_m, s.velocity_m_s};
     }
-    view.setWindow(state.position_m, params.map_half_extent_m);
-    view.setStampS(t);
+    const planning::DistanceField& field = field_for(state);
     before_tick(planner, state, state.position_m);
-    Result<planning::TickReport> r = planner.tick(state, view, reference);
+    Result<planning::TickReport> r = planner.tick(state, field, reference);
     SCROLLGRID_CHECK(r.isOk(), r.status().message().c_str());
     planning::TickReport& rep = r.value();
     ++out.ticks;
@@ -51,14 +49,12 @@ FlightResult runFlight(planning::Planner& planner, const AnalyticField& map, con
     if (rep.reset) {
       ++out.resets;
       if (n > 0) break;  // perfect tracking never diverges; a reset would break the flown spline
-      executed.clear();
-      order = rep.window.order();
-      dt = rep.window.dtS();
     }
-    executed.insert(executed.end(), rep.committed_m.begin(), rep.committed_m.end());
+    executed.commit(rep, t);
     if (params.keep_reports) out.reports.push_back(rep);
     // The vehicle flies [t, t + dt] on the committed spline.
-    const planning::UniformBspline spline(order, dt, t0, executed);
+    const planning::UniformBspline& spline = executed.spline();
+    const double dt = spline.dtS();
     const double clearance = planning::minClearanceM(spline, truth, t, t + dt, kClearanceStepS);
     out.min_true_clearance_m = std::min(out.min_true_clearance_m, clearance);
     if (clearance < params.robot_radius_m) {
@@ -87,17 +83,52 @@ FlightResult runFlight(planning::Planner& planner, const AnalyticField& map, con
       break;
     }
   }
-  out.executed = planning::UniformBspline(order, dt, t0, executed);
+  if (!executed.empty()) out.executed = executed.spline();
   out.metrics =
       planning::computeMetrics(out.executed, t0, std::max(t0, out.flight_time_s), &truth, kClearanceStepS);
   return out;
 }
 
+// A field seen as fresh at every tick: forwards to another field, stamped with the tick's time.
+class RestampedField final : public planning::DistanceField {
+ public:
+  explicit RestampedField(const planning::DistanceField& field) : field_(&field) {}
+  const planning::DistanceField& operator()(const planning::VehicleState& s) {
+    stamp_s_ = s.time_s;
+    return *this;
+  }
+  double distanceAt(const Eigen::Vector3d& p_m, Eigen::Vector3d* gradient) const override {
+    return field_->distanceAt(p_m, gradient);
+  }
+  void distancesAt(std::span<const Eigen::Vector3d> points_m, std::span<double> distances_m,
+                   std::span<Eigen::Vector3d> gradients) const override {
+    field_->distancesAt(points_m, distances_m, gradients);
+  }
+  double truncationM() const override { return field_->truncationM(); }
+  double stampS() const override { return stamp_s_; }
+
+ private:
+  const planning::DistanceField* field_;
+  double stamp_s_ = 0.0;
+};
+
+// The planner's view of an analytic map: windowed around the vehicle, stamped with the tick's time.
+struct WindowedView {
+  MapView view;
+  Eigen::Vector3d half_extent_m;
+  const planning::DistanceField& operator()(const planning::VehicleState& s) {
+    view.setWindow(s.position_m, half_extent_m);
+    view.setStampS(s.time_s);
+    return view;
+  }
+};
+
 }  // namespace
 
 FlightResult fly(planning::Planner& planner, const AnalyticField& map, const FlightParams& params) {
   SCROLLGRID_CHECK(!planner.initialised(), "fly: the planner must be fresh");
-  return runFlight(planner, map, params, -1,
+  const AnalyticField truth = map.withTruncation(std::numeric_limits<double>::infinity(), true);
+  return runFlight(planner, WindowedView{MapView(map), params.map_half_extent_m}, truth, params, -1,
                    [](planning::Planner&, const planning::VehicleState&, const Eigen::Vector3d&) {});
 }
 
@@ -105,7 +136,20 @@ std::vector<TickSnapshot> recordTicks(const planning::Planner& fresh_planner, co
                                       const FlightParams& params, int max_ticks) {
   std::vector<TickSnapshot> out;
   std::unique_ptr<planning::Planner> planner = fresh_planner.clone();
-  (void)runFlight(*planner, map, params, max_ticks,
+  const AnalyticField truth = map.withTruncation(std::numeric_limits<double>::infinity(), true);
+  (void)runFlight(*planner, WindowedView{MapView(map), params.map_half_extent_m}, truth, params, max_ticks,
+                  [&](planning::Planner& p, const planning::VehicleState& s, const Eigen::Vector3d& c) {
+                    out.push_back(TickSnapshot{p.clone(), s, c});
+                  });
+  return out;
+}
+
+std::vector<TickSnapshot> recordTicks(const planning::Planner& fresh_planner,
+                                      const planning::DistanceField& field, const FlightParams& params,
+                                      int max_ticks) {
+  std::vector<TickSnapshot> out;
+  std::unique_ptr<planning::Planner> planner = fresh_planner.clone();
+  (void)runFlight(*planner, RestampedField(field), field, params, max_ticks,
                   [&](planning::Planner& p, const planning::VehicleState& s, const Eigen::Vector3d& c) {
                     out.push_back(TickSnapshot{p.clone(), s, c});
                   });

@@ -59,6 +59,11 @@ struct TickSnapshot {
 };
 std::vector<TickSnapshot> recordTicks(const planning::Planner& fresh_planner, const AnalyticField& map,
                                       const FlightParams& params, int max_ticks);
+// The same on a fixed field (a distance transform), which also judges collisions; the planner sees it as
+// fresh at every tick.
+std::vector<TickSnapshot> recordTicks(const planning::Planner& fresh_planner,
+                                      const planning::DistanceField& field, const FlightParams& params,
+                                      int max_ticks);
 
 // The guided planner with a time budget that never binds, so that outcomes depend on the evaluation caps
 // only, not on the load of the machine (the benchmark measures the default budget).

@@ -11,5 +11,8 @@ namespace scrollgrid::tools {
 // code).
 void addMemoryCommand(CLI::App& app, std::function<int()>* run);
 void addDemoCommand(CLI::App& app, std::function<int()>* run);
+void addFlyCommand(CLI::App& app, std::function<int()>* run);
+void addTrialsCommand(CLI::App& app, std::function<int()>* run);
+void addTimingCommand(CLI::App& app, std::function<int()>* run);
 
 }  // namespace scrollgrid::tools

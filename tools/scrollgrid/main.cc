@@ -12,6 +12,9 @@ int main(int argc, char** argv) {
   std::function<int()> run;
   scrollgrid::tools::addMemoryCommand(app, &run);
   scrollgrid::tools::addDemoCommand(app, &run);
+  scrollgrid::tools::addFlyCommand(app, &run);
+  scrollgrid::tools::addTrialsCommand(app, &run);
+  scrollgrid::tools::addTimingCommand(app, &run);
   CLI11_PARSE(app, argc, argv);
   return run ? run() : 1;
 }

@@ -147,6 +147,7 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
     out.committed_m.clear();
   }
   if (out.reset) {
+    out.reset_start_time_s = window_.startTimeS();
     out.committed_m.assign(window_.controlPoints().begin(),
                            window_.controlPoints().begin() + options_.num_fixed);
   }

@@ -83,9 +83,10 @@ struct TickReport {
   std::vector<Vector3> committed_m;
   UniformBspline window;  // the window after the tick: fixed points, then the plan
   FallbackReason fallback = FallbackReason::kNone;
-  bool reset = false;              // the window was (re-)initialised from the state
-  bool collision_ignored = false;  // the plan was below min_clearance_m but brake_on_collision is off
-  CostBreakdown cost;              // of the chosen plan (before committing)
+  bool reset = false;               // the window was (re-)initialised from the state
+  double reset_start_time_s = 0.0;  // when reset: start time of the spline that committed_m begins
+  bool collision_ignored = false;   // the plan was below min_clearance_m but brake_on_collision is off
+  CostBreakdown cost;               // of the chosen plan (before committing)
   OptimizerOutcome optimizer_outcome = OptimizerOutcome::kFailed;
   int evaluations = 0;                   // objective evaluations, all candidates
   int candidates = 0;                    // optimisations run

@@ -1,0 +1,100 @@
+#pragma once
+// One flight through a simulated forest in one process, in simulated time (docs/FLIGHT.md): the camera
+// and the mapper at camera_rate_hz, the distance transform and a replanning tick at plan_rate_hz, the
+// vehicle's controller tracking the committed spline in between, the run monitor judging the outcome.
+// Deterministic for a given configuration (the planner's wall-clock caps are off unless asked for).
+
+#include <array>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "scrollgrid/base/status.h"
+#include "scrollgrid/planning/planner.h"
+#include "scrollgrid/sim/disparity_source.h"
+#include "scrollgrid/sim/forest.h"
+#include "scrollgrid/sim/mission.h"
+#include "scrollgrid/sim/run_monitor.h"
+
+namespace scrollgrid::flight {
+
+// How the distance field is brought up to date at a replanning tick.
+enum class EdtMode : std::uint8_t {
+  kAuto,         // one level: kBatch (the baseline recomputes everything, Table 5.2); else kIncremental
+  kIncremental,  // truncated incremental update from the map delta since the last tick
+  kBatch,        // full recompute; one level: the baseline's dense Felzenszwalb-Huttenlocher passes
+};
+
+// "ewok" (the faithful planner) or "guided" (search-initialised, the better one). max_velocity_m_s sets
+// the soft velocity limit. deterministic: no wall-clock budget binds, so outcomes do not depend on the
+// machine's load (the guided planner's per-tick budget is lifted; its evaluation caps stay).
+Result<std::unique_ptr<planning::Planner>> makePlanner(const std::string& name, double max_velocity_m_s,
+                                                       bool deterministic);
+
+struct FlightConfig {
+  std::string map = "multires64x32L3@0.15";  // occupancy::parseGridSpec
+  sim::ForestParams forest;                  // 50 m x 50 m, 0.1 trees/m^2
+  sim::MissionParams mission;                // start and goal 5 m outside the square, altitude 1 m
+  sim::DisparityCameraConfig camera;         // noisy depth by default
+  std::string planner = "ewok";
+  double max_velocity_m_s = 2.0;
+  // The straight-line reference runs at this fraction of the maximum velocity, leaving the planner room
+  // to catch up after a detour without exceeding the limit.
+  double reference_speed_fraction = 0.75;
+  double camera_rate_hz = 20.0;
+  double plan_rate_hz = 2.0;  // also the planner's knot spacing 1 / dt of REFERENCE.md
+  // Commit each plan only after its measured compute time (EDT update + optimisation) has passed in
+  // simulated time, as a vehicle with this computer would; off: plans take effect at once.
+  bool delay_plans = false;
+  bool deterministic = true;  // see makePlanner
+  EdtMode edt_mode = EdtMode::kAuto;
+  double truncation_m = 1.0;
+  sim::RunMonitorParams monitor;  // its v_max_m_s is set from max_velocity_m_s
+
+  Status validate() const;
+};
+
+// Mean wall-clock milliseconds per step (Table 5.2): scroll and occupancy per camera frame, EDT and
+// trajectory optimisation per replanning tick.
+struct StepTimes {
+  double scroll_ms = 0.0;
+  double occupancy_ms = 0.0;
+  double edt_ms = 0.0;
+  double plan_ms = 0.0;
+  int frames = 0;
+  int ticks = 0;
+  double totalMs() const { return scroll_ms + occupancy_ms + edt_ms + plan_ms; }
+};
+
+// The outer window of every level at one instant, x-y extent in metres (for plots).
+struct GridExtent {
+  double time_s = 0.0;
+  std::vector<Eigen::Vector2d> lo_m, hi_m;  // per level
+};
+
+struct FlightResult {
+  sim::Mission mission;
+  sim::RunMetrics run;            // outcome, time, path length, clearances (ground truth)
+  double squared_jerk_m2_s5 = 0;  // integral of |p'''|^2 over the flown spline, analytic (eq. 5.3)
+  int ticks = 0;
+  int fallback_ticks = 0;          // ticks that braked
+  std::array<int, 5> fallbacks{};  // per planning::FallbackReason
+  int resets = 0;                  // the planner re-initialised from the state (tracking diverged)
+  StepTimes times;
+  std::vector<Eigen::Vector3d> path_m;  // vehicle positions at the camera rate
+  std::vector<GridExtent> extents;      // at every replanning tick
+
+  bool success() const { return run.outcome == sim::RunOutcome::kSuccess; }
+};
+
+// Called after every replanning tick with the simulated time (progress display).
+using FlightProgress = std::function<void(double time_s, const FlightResult& so_far)>;
+
+// Generates the forest and mission of config and flies it to an outcome (success, collision, timeout).
+Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progress = {});
+
+}  // namespace scrollgrid::flight

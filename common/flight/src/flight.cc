@@ -1,0 +1,231 @@
+#include "scrollgrid/flight/flight.h"
+
+#include <chrono>
+#include <cmath>
+#include <optional>
+#include <utility>
+
+#include "scrollgrid/edt/multires_edt.h"
+#include "scrollgrid/flight/edt_field.h"
+#include "scrollgrid/occupancy/grid_specs.h"
+#include "scrollgrid/occupancy/occupancy_grid.h"
+#include "scrollgrid/planning/committed_trajectory.h"
+#include "scrollgrid/planning/ewok_planner.h"
+#include "scrollgrid/planning/guided_planner.h"
+#include "scrollgrid/planning/reference.h"
+#include "scrollgrid/sim/camera.h"
+#include "scrollgrid/sim/vehicle.h"
+
+namespace scrollgrid::flight {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+GridExtent extentOf(const grid::Geometry& geo, double time_s) {
+  GridExtent e;
+  e.time_s = time_s;
+  for (int l = 0; l < geo.numLevels(); ++l) {
+    const double r = geo.cellSizeM(l);
+    const grid::Index3& o = geo.offset(l);
+    e.lo_m.emplace_back(o.x() * r, o.y() * r);
+    e.hi_m.emplace_back((o.x() + geo.dims().x()) * r, (o.y() + geo.dims().y()) * r);
+  }
+  return e;
+}
+
+}  // namespace
+
+Result<std::unique_ptr<planning::Planner>> makePlanner(const std::string& name, double max_velocity_m_s,
+                                                       bool deterministic) {
+  if (!(max_velocity_m_s > 0.0) || !std::isfinite(max_velocity_m_s)) {
+    return Status::invalid("planner: the maximum velocity must be positive and finite");
+  }
+  if (name == "ewok") {
+    planning::PlannerOptions o = planning::PlannerOptions::ewok();
+    o.cost.max_velocity_m_s = max_velocity_m_s;
+    Result<planning::EwokPlanner> p = planning::EwokPlanner::create(o);
+    if (!p) return p.status();
+    return std::unique_ptr<planning::Planner>(std::make_unique<planning::EwokPlanner>(std::move(p).value()));
+  }
+  if (name == "guided") {
+    planning::GuidedOptions o;
+    o.planner.cost.max_velocity_m_s = max_velocity_m_s;
+    if (deterministic) o.time_budget_s = 1e3;  // never binds: the evaluation caps decide
+    Result<planning::GuidedPlanner> p = planning::GuidedPlanner::create(o);
+    if (!p) return p.status();
+    return std::unique_ptr<planning::Planner>(
+        std::make_unique<planning::GuidedPlanner>(std::move(p).value()));
+  }
+  return Status::invalid("unknown planner '" + name + "' (ewok, guided)");
+}
+
+Status FlightConfig::validate() const {
+  if (Result<occupancy::GridSpec> spec = occupancy::parseGridSpec(map); !spec) return spec.status();
+  if (Status s = mission.validate(); !s) return s;
+  if (Status s = camera.validate(); !s) return s;
+  const auto positive = [](double v) { return std::isfinite(v) && v > 0.0; };
+  if (!positive(max_velocity_m_s) || max_velocity_m_s > 20.0) {
+    return Status::invalid("flight: max velocity must be in (0, 20] m/s");
+  }
+  if (!positive(reference_speed_fraction) || reference_speed_fraction > 1.0) {
+    return Status::invalid("flight: the reference speed fraction must be in (0, 1]");
+  }
+  if (!positive(camera_rate_hz) || !positive(plan_rate_hz) || plan_rate_hz > camera_rate_hz) {
+    return Status::invalid("flight: rates must be positive, the planning rate at most the camera rate");
+  }
+  if (!positive(truncation_m)) return Status::invalid("flight: the truncation distance must be positive");
+  return Status::ok();
+}
+
+Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progress) {
+  if (Status s = config.validate(); !s) return s;
+  occupancy::GridSpec spec = occupancy::parseGridSpec(config.map).value();
+
+  Result<sim::Forest> forest = sim::Forest::generate(config.forest);
+  if (!forest) return forest.status();
+  Result<sim::Mission> mission = sim::makeMission(forest.value(), config.mission);
+  if (!mission) return mission.status();
+  Result<std::unique_ptr<sim::DisparitySource>> camera =
+      sim::makeDisparitySource(forest.value(), config.camera);
+  if (!camera) return camera.status();
+  Result<occupancy::OccupancyGrid> made_grid = occupancy::OccupancyGrid::create(spec.options);
+  if (!made_grid) return made_grid.status();
+  occupancy::OccupancyGrid& grid = made_grid.value();
+
+  const bool uniform = grid.geometry().numLevels() == 1;
+  const EdtMode edt_mode = config.edt_mode == EdtMode::kAuto
+                               ? (uniform ? EdtMode::kBatch : EdtMode::kIncremental)
+                               : config.edt_mode;
+  edt::EdtOptions edt_options;
+  edt_options.truncation_m = config.truncation_m;
+  edt_options.incremental = edt_mode == EdtMode::kIncremental;
+  edt_options.sparse_batch = !uniform;  // the baseline scans every line (REFERENCE.md)
+  Result<edt::MultiresEdt> made_edt = edt::MultiresEdt::create(grid.geometry().config(), edt_options);
+  if (!made_edt) return made_edt.status();
+  edt::MultiresEdt& edt = made_edt.value();
+  EdtField field(edt);
+
+  Result<std::unique_ptr<planning::Planner>> planner =
+      makePlanner(config.planner, config.max_velocity_m_s, config.deterministic);
+  if (!planner) return planner.status();
+
+  const sim::Mission& m = mission.value();
+  const double yaw = m.headingRad();
+  Result<planning::LineReference> reference = planning::LineReference::create(
+      m.start_m, m.goal_m, config.reference_speed_fraction * config.max_velocity_m_s, 0.0);
+  if (!reference) return reference.status();
+  Result<sim::Multirotor> vehicle =
+      sim::Multirotor::create(sim::MultirotorParams{}, sim::LeeGains{}, sim::VehicleSimParams{},
+                              sim::Multirotor::hoverAt(m.start_m, yaw));
+  if (!vehicle) return vehicle.status();
+  sim::RunMonitorParams monitor_params = config.monitor;
+  monitor_params.v_max_m_s = config.max_velocity_m_s;
+  Result<sim::RunMonitor> monitor = sim::RunMonitor::create(forest.value(), m, monitor_params);
+  if (!monitor) return monitor.status();
+
+  FlightResult out;
+  out.mission = m;
+  planning::CommittedTrajectory executed;
+  // Hover at the start until the first plan is committed.
+  const sim::ReferenceTrajectory follow = [&](double t_s) {
+    sim::ReferenceState ref;
+    ref.yaw_rad = yaw;
+    ref.position_m = m.start_m;
+    if (executed.empty()) return ref;
+    const planning::CommittedTrajectory::Sample s = executed.sample(t_s);
+    ref.position_m = s.position_m;
+    ref.velocity_m_s = s.velocity_m_s;
+    ref.acceleration_m_s2 = s.acceleration_m_s2;
+    return ref;
+  };
+  // A plan waiting for its compute time to pass (delay_plans).
+  std::optional<std::pair<double, planning::TickReport>> pending;
+  const auto advanceTo = [&](double t_s) {
+    if (pending && pending->first <= t_s) {
+      vehicle.value().advanceTo(pending->first, follow);
+      executed.commit(pending->second, pending->first);
+      pending.reset();
+    }
+    vehicle.value().advanceTo(t_s, follow);
+  };
+
+  const double frame_period_s = 1.0 / config.camera_rate_hz;
+  const double plan_period_s = 1.0 / config.plan_rate_hz;
+  double next_plan_s = 0.0;
+  edt::MapDelta delta;
+  double sum_scroll = 0, sum_occ = 0, sum_edt = 0, sum_plan = 0;
+  for (long long k = 0;; ++k) {
+    const double t = static_cast<double>(k) * frame_period_s;
+    advanceTo(t);
+    const sim::Odometry& odom = vehicle.value().odometry();
+    out.path_m.push_back(odom.position_m);
+    if (monitor.value().add(odom) != sim::RunOutcome::kInProgress) break;
+
+    // Camera and mapping.
+    const sim::DisparityImage image = camera.value()->render(sim::cameraPoseFromBody(odom.worldTBody()));
+    Clock::time_point t0 = Clock::now();
+    Result<occupancy::ScrollReport> scrolled = grid.scrollTo(odom.position_m);
+    sum_scroll += msSince(t0);
+    if (!scrolled) return scrolled.status();
+    delta.addScroll(scrolled.value());
+    t0 = Clock::now();
+    Result<occupancy::UpdateReport> updated = grid.integrateDisparity(image.frame());
+    sum_occ += msSince(t0);
+    if (!updated) return updated.status();
+    delta.addUpdate(updated.value());
+    ++out.times.frames;
+
+    if (t + 1e-9 < next_plan_s) continue;
+    next_plan_s += plan_period_s;
+
+    // Distance transform and replanning.
+    t0 = Clock::now();
+    if (edt_mode == EdtMode::kIncremental && edt.initialised()) {
+      Result<edt::ChangeMask> mask = edt.update(grid, delta);
+      if (!mask) return mask.status();
+    } else if (Status s = edt.computeBatch(grid); !s) {
+      return s;
+    }
+    const double edt_ms = msSince(t0);
+    sum_edt += edt_ms;
+    delta.clear();
+    field.setStampS(t);
+
+    const planning::VehicleState state{t, odom.position_m, odom.velocity_m_s};
+    t0 = Clock::now();
+    Result<planning::TickReport> tick = planner.value()->tick(state, field, reference.value());
+    const double plan_ms = msSince(t0);
+    sum_plan += plan_ms;
+    if (!tick) return tick.status();
+    const planning::TickReport& r = tick.value();
+    ++out.ticks;
+    ++out.times.ticks;
+    out.fallback_ticks += r.braking() ? 1 : 0;
+    ++out.fallbacks[static_cast<std::size_t>(r.fallback)];
+    out.resets += r.reset && out.ticks > 1 ? 1 : 0;
+    out.extents.push_back(extentOf(grid.geometry(), t));
+    if (config.delay_plans) {
+      if (pending)
+        executed.commit(pending->second, t);  // a plan slower than a period: the older one lands now
+      pending.emplace(t + (edt_ms + plan_ms) * 1e-3, r);
+    } else {
+      executed.commit(r, t);
+    }
+    out.run = monitor.value().metrics();
+    if (progress) progress(t, out);
+  }
+  out.run = monitor.value().metrics();
+  out.squared_jerk_m2_s5 = executed.squaredJerkM2S5(out.run.outcome_time_s);
+  const auto mean = [](double sum, int n) { return n > 0 ? sum / n : 0.0; };
+  out.times.scroll_ms = mean(sum_scroll, out.times.frames);
+  out.times.occupancy_ms = mean(sum_occ, out.times.frames);
+  out.times.edt_ms = mean(sum_edt, out.times.ticks);
+  out.times.plan_ms = mean(sum_plan, out.times.ticks);
+  return out;
+}
+
+}  // namespace scrollgrid::flight

@@ -1,0 +1,43 @@
+#include "scrollgrid/planning/committed_trajectory.h"
+
+#include <algorithm>
+
+#include "scrollgrid/base/check.h"
+
+namespace scrollgrid::planning {
+
+void CommittedTrajectory::commit(const TickReport& report, double now_s) {
+  if (report.committed_m.empty()) return;
+  if (!spline_ || report.reset) {
+    closed_jerk_ += pieceJerk(now_s);
+    spline_ = UniformBspline(report.window.order(), report.window.dtS(), report.reset_start_time_s,
+                             report.committed_m);
+    return;
+  }
+  for (const Vector3& p : report.committed_m) spline_->pushBack(p);
+}
+
+const UniformBspline& CommittedTrajectory::spline() const {
+  SCROLLGRID_CHECK(!empty(), "CommittedTrajectory: nothing committed");
+  return *spline_;
+}
+
+CommittedTrajectory::Sample CommittedTrajectory::sample(double t_s) const {
+  const UniformBspline& s = spline();
+  Sample out;
+  out.position_m = s.evaluate(t_s);
+  if (t_s <= s.endTimeS()) {
+    out.velocity_m_s = s.evaluate(t_s, 1);
+    out.acceleration_m_s2 = s.evaluate(t_s, 2);
+  }
+  return out;
+}
+
+double CommittedTrajectory::pieceJerk(double t_s) const {
+  if (empty() || t_s <= spline_->startTimeS()) return 0.0;
+  return spline_->integralSquaredDerivative(3, spline_->startTimeS(), std::min(t_s, spline_->endTimeS()));
+}
+
+double CommittedTrajectory::squaredJerkM2S5(double t_s) const { return closed_jerk_ + pieceJerk(t_s); }
+
+}  // namespace scrollgrid::planning

@@ -1,7 +1,7 @@
 // `scrollgrid fly`: one flight through a generated forest (sensing, mapping, EDT, planning and the
 // vehicle in simulated time, flight.h). Prints progress and a summary, and writes into --out: a top-down
 // plot (flight.svg) of the trees at flight altitude, the grid's level windows and the flown path, the
-// path (path.csv), the trees (trees.csv) and the summary (summary.json).
+// path (path.csv), every replanning tick (ticks.csv), the trees (trees.csv) and the summary (summary.json).
 
 #include <cmath>
 #include <cstdio>
@@ -123,8 +123,9 @@ int runFly(FlyOptions& o) {
               3.0 * r.mission.distanceM() / c.max_velocity_m_s + 10.0);
   std::printf("path %.1f m, min clearance to trees %.2f m (robot radius %.2f m), squared jerk %.1f m^2/s^5\n",
               m.path_length_m, m.min_tree_clearance_m, c.monitor.robot_radius_m, r.squared_jerk_m2_s5);
-  std::printf("replanning ticks %d, braking fallbacks %d, re-initialisations %d\n", r.ticks, r.fallback_ticks,
-              r.resets);
+  std::printf("replanning ticks %d, braking fallbacks %d, re-initialisations %d; tracking error mean %.3f m, max "
+              "%.3f m\n",
+              r.ticks, r.fallback_ticks, r.resets, r.mean_tracking_error_m, r.max_tracking_error_m);
   std::printf(
       "mean ms per step: scroll %.3f, occupancy %.3f (per frame, %d frames), EDT %.3f, planning %.3f "
       "(per tick)\n",
@@ -149,13 +150,25 @@ int runFly(FlyOptions& o) {
     path_csv << k / c.camera_rate_hz << ',' << r.path_m[k].x() << ',' << r.path_m[k].y() << ','
              << r.path_m[k].z() << '\n';
   }
+  std::ofstream ticks_csv(fs::path(o.out) / "ticks.csv");
+  ticks_csv << "time_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,field_distance_m,true_clearance_m,fallback,"
+               "planned_clearance_m,cost_smoothness,cost_endpoint,cost_collision,cost_limits,evaluations,plan_end_x_m,"
+               "plan_end_y_m,plan_end_z_m\n";
+  for (const flight::TickRecord& k : r.tick_log) {
+    ticks_csv << k.time_s << ',' << k.position_m.x() << ',' << k.position_m.y() << ',' << k.position_m.z() << ','
+              << k.velocity_m_s.x() << ',' << k.velocity_m_s.y() << ',' << k.velocity_m_s.z() << ','
+              << k.field_distance_m << ',' << k.true_clearance_m << ',' << planning::fallbackReasonName(k.fallback)
+              << ',' << k.planned_clearance_m << ',' << k.cost.smoothness << ',' << k.cost.endpoint << ','
+              << k.cost.collision << ',' << k.cost.limits << ',' << k.evaluations << ',' << k.plan_end_m.x() << ','
+              << k.plan_end_m.y() << ',' << k.plan_end_m.z() << '\n';
+  }
   trees_csv << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m\n";
   for (const sim::Tree& t : forest.value().trees()) {
     trees_csv << t.position_m.x() << ',' << t.position_m.y() << ',' << t.trunk_radius_m << ','
               << t.crown_base_m << ',' << t.crown_radius_m << ',' << t.height_m << '\n';
   }
   json << "{\"map\": \"" << c.map << "\", \"planner\": \"" << c.planner
-       << "\", \"max_velocity_m_s\": " << c.max_velocity_m_s << ", \"outcome\": \""
+       << "\", \"max_velocity_m_s\": " << c.max_velocity_m_s << ", \"altitude_m\": " << c.mission.altitude_m << ", \"outcome\": \""
        << sim::toString(m.outcome) << "\", \"time_s\": " << m.outcome_time_s
        << ", \"path_length_m\": " << m.path_length_m
        << ", \"min_tree_clearance_m\": " << m.min_tree_clearance_m
@@ -167,7 +180,7 @@ int runFly(FlyOptions& o) {
     std::fprintf(stderr, "fly: writing into %s failed\n", o.out.c_str());
     return 1;
   }
-  std::printf("\nwrote %s (top-down plot), path.csv, trees.csv, summary.json\n", svg.c_str());
+  std::printf("\nwrote %s (top-down plot), path.csv, ticks.csv, trees.csv, summary.json\n", svg.c_str());
   return r.success() ? 0 : 3;
 }
 

@@ -157,12 +157,19 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
   const double plan_period_s = 1.0 / config.plan_rate_hz;
   double next_plan_s = 0.0;
   edt::MapDelta delta;
-  double sum_scroll = 0, sum_occ = 0, sum_edt = 0, sum_plan = 0;
+  double sum_scroll = 0, sum_occ = 0, sum_edt = 0, sum_plan = 0, sum_tracking = 0;
+  int tracked = 0;
   for (long long k = 0;; ++k) {
     const double t = static_cast<double>(k) * frame_period_s;
     advanceTo(t);
     const sim::Odometry& odom = vehicle.value().odometry();
     out.path_m.push_back(odom.position_m);
+    if (!executed.empty()) {
+      const double e = (odom.position_m - executed.sample(t).position_m).norm();
+      sum_tracking += e;
+      ++tracked;
+      out.max_tracking_error_m = std::max(out.max_tracking_error_m, e);
+    }
     if (monitor.value().add(odom) != sim::RunOutcome::kInProgress) break;
 
     // Camera and mapping.
@@ -208,6 +215,18 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
     ++out.fallbacks[static_cast<std::size_t>(r.fallback)];
     out.resets += r.reset && out.ticks > 1 ? 1 : 0;
     out.extents.push_back(extentOf(grid.geometry(), t));
+    TickRecord rec;
+    rec.time_s = t;
+    rec.position_m = odom.position_m;
+    rec.velocity_m_s = odom.velocity_m_s;
+    rec.field_distance_m = field.distanceAt(odom.position_m, nullptr);
+    rec.true_clearance_m = forest.value().clearanceM(odom.position_m);
+    rec.fallback = r.fallback;
+    rec.planned_clearance_m = r.planned_min_clearance_m;
+    rec.cost = r.cost;
+    rec.evaluations = r.evaluations;
+    rec.plan_end_m = r.window.controlPoints().back();
+    out.tick_log.push_back(rec);
     if (config.delay_plans) {
       if (pending)
         executed.commit(pending->second, t);  // a plan slower than a period: the older one lands now
@@ -225,6 +244,7 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
   out.times.occupancy_ms = mean(sum_occ, out.times.frames);
   out.times.edt_ms = mean(sum_edt, out.times.ticks);
   out.times.plan_ms = mean(sum_plan, out.times.ticks);
+  out.mean_tracking_error_m = mean(sum_tracking, tracked);
   return out;
 }
 

@@ -76,6 +76,20 @@ struct GridExtent {
   std::vector<Eigen::Vector2d> lo_m, hi_m;  // per level
 };
 
+// One replanning tick as the planner saw it.
+struct TickRecord {
+  double time_s = 0.0;
+  Eigen::Vector3d position_m{0.0, 0.0, 0.0};
+  Eigen::Vector3d velocity_m_s{0.0, 0.0, 0.0};
+  double field_distance_m = 0.0;  // the EDT's distance at the vehicle
+  double true_clearance_m = 0.0;  // the forest's, at the vehicle
+  planning::FallbackReason fallback = planning::FallbackReason::kNone;
+  double planned_clearance_m = 0.0;
+  planning::CostBreakdown cost;
+  int evaluations = 0;
+  Eigen::Vector3d plan_end_m{0.0, 0.0, 0.0};  // the window's last control point
+};
+
 struct FlightResult {
   sim::Mission mission;
   sim::RunMetrics run;            // outcome, time, path length, clearances (ground truth)
@@ -84,9 +98,13 @@ struct FlightResult {
   int fallback_ticks = 0;          // ticks that braked
   std::array<int, 5> fallbacks{};  // per planning::FallbackReason
   int resets = 0;                  // the planner re-initialised from the state (tracking diverged)
+  // Distance between the vehicle and the committed spline at the camera frames (controller tracking).
+  double mean_tracking_error_m = 0.0;
+  double max_tracking_error_m = 0.0;
   StepTimes times;
   std::vector<Eigen::Vector3d> path_m;  // vehicle positions at the camera rate
   std::vector<GridExtent> extents;      // at every replanning tick
+  std::vector<TickRecord> tick_log;     // every replanning tick
 
   bool success() const { return run.outcome == sim::RunOutcome::kSuccess; }
 };

@@ -1,0 +1,181 @@
+#!/usr/bin/python3
+"""Plots of ScrollGrid flights and campaigns (python3-matplotlib from Debian).
+
+  tools/plot_results.py flight DIR   DIR from `scrollgrid fly --out DIR`: DIR/flight.png, top-down
+                                     trees at flight altitude, the level windows, the flown path.
+  tools/plot_results.py trials DIR [--out FIGDIR]
+                                     DIR from `scrollgrid trials --out DIR`: the thesis's figures
+                                     into FIGDIR (default DIR/figures):
+                                     success.png   success fraction vs max velocity per map (Fig. 5.3)
+                                     jerk.png      box plots of squared jerk vs max velocity (Fig. 5.4)
+                                     paths_<map>.png  top-down paths of up to 25 successful runs of
+                                                   one forest per map (Fig. 5.5-5.8)
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import sys
+from collections import defaultdict
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def tree_radius_at(tree, z):
+    """Radius of the tree's horizontal cross-section at height z (trunk or crown, the wider)."""
+    h = float(tree["height_m"])
+    if z < 0 or z > h:
+        return 0.0
+    r = float(tree["trunk_radius_m"])
+    zb = float(tree["crown_base_m"])
+    if zb <= z <= h and h > zb:
+        r = max(r, float(tree["crown_radius_m"]) * (h - z) / (h - zb))
+    return r
+
+
+def draw_trees(ax, trees, altitude_m):
+    for t in trees:
+        r = tree_radius_at(t, altitude_m)
+        if r > 0:
+            ax.add_patch(Circle((float(t["x_m"]), float(t["y_m"])), r, color="#2e7d32", alpha=0.6, lw=0))
+
+
+def plot_flight(directory):
+    trees = read_csv(os.path.join(directory, "trees.csv"))
+    path = read_csv(os.path.join(directory, "path.csv"))
+    with open(os.path.join(directory, "summary.json")) as f:
+        summary = json.load(f)
+    xs = [float(p["x_m"]) for p in path]
+    ys = [float(p["y_m"]) for p in path]
+    altitude = float(summary.get("altitude_m", 1.0))
+    fig, ax = plt.subplots(figsize=(10, 8))
+    draw_trees(ax, trees, altitude)
+    ax.plot([], [], "o", color="#2e7d32", alpha=0.6, label="trees at %.1f m altitude" % altitude)
+    ax.plot(xs, ys, color="#d32f2f", lw=1.5, label="flown path")
+    if xs:
+        ax.plot(xs[0], ys[0], "ko", label="start")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_title(
+        "%s, %s planner, v_max %.1f m/s: %s after %.1f s"
+        % (summary["map"], summary["planner"], summary["max_velocity_m_s"], summary["outcome"], summary["time_s"])
+    )
+    ax.legend(loc="upper right")
+    ax.autoscale_view()
+    out = os.path.join(directory, "flight.png")
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    print("wrote %s" % out)
+
+
+def plot_trials(directory, figdir):
+    runs = read_csv(os.path.join(directory, "runs.csv"))
+    with open(os.path.join(directory, "summary.json")) as f:
+        summary = json.load(f)
+    os.makedirs(figdir, exist_ok=True)
+    maps = list(summary["maps"].keys())
+    velocities = sorted({float(r["velocity_m_s"]) for r in runs})
+
+    # Fig. 5.3: success fraction against max velocity.
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for m in maps:
+        by_v = summary["maps"][m]["by_velocity"]
+        vs = sorted(by_v, key=float)
+        ax.plot([float(v) for v in vs], [by_v[v]["success_rate"] for v in vs], "o-", label=m)
+    ax.set_xlabel("max velocity [m/s]")
+    ax.set_ylabel("success fraction")
+    ax.set_ylim(0, 1.05)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title("Success fraction (%s runs per point)" % summary["config"].get("forests", "?"))
+    fig.savefig(os.path.join(figdir, "success.png"), dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    # Fig. 5.4: box plots of squared jerk of successful runs against max velocity.
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    width = 0.8 / max(1, len(maps))
+    for i, m in enumerate(maps):
+        data, pos = [], []
+        for j, v in enumerate(velocities):
+            js = [float(r["squared_jerk_m2_s5"]) for r in runs
+                  if r["map"] == m and float(r["velocity_m_s"]) == v and r["success"] == "1"]
+            data.append(js if js else [math.nan])
+            pos.append(j + (i - (len(maps) - 1) / 2) * width)
+        bp = ax.boxplot(data, positions=pos, widths=width * 0.9, patch_artist=True, showfliers=False)
+        colour = plt.rcParams["axes.prop_cycle"].by_key()["color"][i % 10]
+        for box in bp["boxes"]:
+            box.set_facecolor(colour)
+            box.set_alpha(0.6)
+        ax.plot([], [], color=colour, lw=8, alpha=0.6, label=m)
+    ax.set_xticks(range(len(velocities)))
+    ax.set_xticklabels(["%g" % v for v in velocities])
+    ax.set_xlabel("max velocity [m/s]")
+    ax.set_ylabel("integral of squared jerk [m^2/s^5]")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend()
+    ax.set_title("Smoothness of successful runs")
+    fig.savefig(os.path.join(figdir, "jerk.png"), dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+    # Fig. 5.5-5.8: paths of up to 25 successful runs in the forest with the most successes, per map.
+    paths = defaultdict(list)
+    for p in read_csv(os.path.join(directory, "paths.csv")):
+        paths[int(p["run"])].append((float(p["x_m"]), float(p["y_m"]), float(p["z_m"])))
+    for m in maps:
+        ok = [r for r in runs if r["map"] == m and r["success"] == "1"]
+        fig, ax = plt.subplots(figsize=(8, 7))
+        if ok:
+            count = defaultdict(int)
+            for r in ok:
+                count[r["forest"]] += 1
+            forest = max(count, key=lambda f: (count[f], -int(f)))
+            trees = read_csv(os.path.join(directory, "forests", "forest_%s.csv" % forest))
+            draw_trees(ax, trees, 1.0)
+            chosen = [r for r in ok if r["forest"] == forest][:25]
+            for r in chosen:
+                pts = paths[int(r["run"])]
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], lw=1.0, alpha=0.8)
+            ax.set_title("%s: %d successful runs in forest %s" % (m, len(chosen), forest))
+        else:
+            ax.set_title("%s: no successful run" % m)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        safe = m.replace("@", "_at_").replace("/", "_")
+        fig.savefig(os.path.join(figdir, "paths_%s.png" % safe), dpi=110, bbox_inches="tight")
+        plt.close(fig)
+    print("wrote %s/{success,jerk,paths_*}.png" % figdir)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="what", required=True)
+    f = sub.add_parser("flight", help="top-down plot of one flight")
+    f.add_argument("dir")
+    t = sub.add_parser("trials", help="figures of a campaign")
+    t.add_argument("dir")
+    t.add_argument("--out", default=None)
+    args = parser.parse_args()
+    try:
+        if args.what == "flight":
+            plot_flight(args.dir)
+        else:
+            plot_trials(args.dir, args.out or os.path.join(args.dir, "figures"))
+    except FileNotFoundError as e:
+        sys.exit("plot_results: %s (is %s the output of scrollgrid %s?)" % (e, args.dir, args.what))
+
+
+if __name__ == "__main__":
+    main()

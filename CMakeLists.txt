@@ -62,6 +62,7 @@ function(scrollgrid_module name)
   add_library(scrollgrid::${name} ALIAS ${target})
 endfunction()
 
+add_subdirectory(proto)
 add_subdirectory(common)
 add_subdirectory(tools)
 if(SCROLLGRID_BUILD_TESTS)

@@ -31,6 +31,33 @@ void BM_TrueDisparity160x120(benchmark::State& state) {
 }
 BENCHMARK(BM_TrueDisparity160x120)->Unit(benchmark::kMillisecond);
 
+// Forest::raycastHit alone on the rays of the 160x120 ideal camera (range f B / min disparity, 42 m) at
+// poses along the mission line at 1 m altitude; one iteration is one frame of rays.
+void BM_ForestRaycast(benchmark::State& state) {
+  const occupancy::StereoCameraModel cam = thesisDisparityCamera();
+  const double max_range = cam.focal_px * cam.baseline_m / cam.min_disparity_px;
+  std::vector<Point3> dirs;
+  for (int v = 0; v < cam.height_px; ++v) {
+    for (int u = 0; u < cam.width_px; ++u) {
+      dirs.push_back(
+          Point3((u - cam.cx_px) / cam.focal_px, (v - cam.cy_px) / cam.focal_px, 1.0).normalized());
+    }
+  }
+  int k = 0, hits = 0;
+  for (auto _ : state) {
+    const Eigen::Isometry3d pose = view(k++);
+    for (const Point3& d : dirs) {
+      const std::optional<RayHit> h =
+          benchForest().raycastHit(pose.translation(), pose.linear() * d, max_range);
+      hits += h.has_value();
+      benchmark::DoNotOptimize(h);
+    }
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(dirs.size()));
+  benchmark::DoNotOptimize(hits);
+}
+BENCHMARK(BM_ForestRaycast)->Unit(benchmark::kMillisecond);
+
 void BM_RenderStereoPair(benchmark::State& state) {
   StereoRenderParams p;
   p.width_px = static_cast<int>(state.range(0));

@@ -40,9 +40,12 @@ void BM_EdtBatch(benchmark::State& state, const std::string& key, bool sparse) {
   }
   state.counters["bytes"] = static_cast<double>(sut.allocatedBytes());
   state.counters["vertices"] = static_cast<double>(sut.lastStats().vertices);
+  state.counters["lines"] = static_cast<double>(sut.lastStats().lines);
   const char* names[3] = {"z_ms", "x_ms", "y_ms"};
+  const char* vertex_names[3] = {"z_vertices", "x_vertices", "y_vertices"};
   for (int i = 0; i < 3; ++i) {
     state.counters[names[i]] = benchmark::Counter(pass_ms[i], benchmark::Counter::kAvgIterations);
+    state.counters[vertex_names[i]] = static_cast<double>(sut.lastStats().pass_vertices[i]);
   }
 }
 
@@ -52,8 +55,9 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
   edt::MultiresEdt sut = makeEdt(g, true);
   (void)sut.computeBatch(g);
   int k = kWarmupFrames;
-  long long vertices = 0, flips = 0;
+  long long vertices = 0, flips = 0, lines = 0;
   std::array<double, 3> pass_ms{};
+  std::array<long long, 3> pass_vertices{};
   edt::MapDelta delta;
   for (auto _ : state) {
     state.PauseTiming();
@@ -71,16 +75,25 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
     auto mask = sut.update(g, delta);
     benchmark::DoNotOptimize(mask.isOk());
     vertices += sut.lastStats().vertices;
-    for (int i = 0; i < 3; ++i) pass_ms[i] += sut.lastStats().pass_ms[i];
+    lines += sut.lastStats().lines;
+    for (int i = 0; i < 3; ++i) {
+      pass_ms[i] += sut.lastStats().pass_ms[i];
+      pass_vertices[i] += sut.lastStats().pass_vertices[i];
+    }
   }
   const char* names[3] = {"z_ms", "x_ms", "y_ms"};
+  const char* vertex_names[3] = {"z_vertices", "x_vertices", "y_vertices"};
   for (int i = 0; i < 3; ++i) {
     state.counters[names[i]] = benchmark::Counter(pass_ms[i], benchmark::Counter::kAvgIterations);
+    state.counters[vertex_names[i]] =
+        benchmark::Counter(static_cast<double>(pass_vertices[i]), benchmark::Counter::kAvgIterations);
   }
   state.counters["flips"] =
       benchmark::Counter(static_cast<double>(flips), benchmark::Counter::kAvgIterations);
   state.counters["vertices"] =
       benchmark::Counter(static_cast<double>(vertices), benchmark::Counter::kAvgIterations);
+  state.counters["lines"] =
+      benchmark::Counter(static_cast<double>(lines), benchmark::Counter::kAvgIterations);
   state.counters["bytes"] = static_cast<double>(sut.allocatedBytes());
 }
 

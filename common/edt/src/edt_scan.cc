@@ -17,6 +17,8 @@ namespace {
 constexpr int kScanAxis[3] = {2, 0, 1};
 constexpr int kCrossB[3] = {0, 1, 0};
 constexpr int kCrossC[3] = {1, 2, 2};
+// The coarse scan-axis cells whose inputs may be finite, for processInterval: all of them.
+constexpr std::array<int, 2> kAllInputs = {std::numeric_limits<int>::min(), std::numeric_limits<int>::max()};
 
 Index3 axisVector(int a, int va, int b, int vb, int c, int vc) {
   Index3 v(0, 0, 0);
@@ -108,6 +110,21 @@ void MultiresEdt::buildTemplates() {
       } else {
         t.virt_lo[0] = t.virt_hi[0] = t.virt_lo[1] = t.virt_hi[1] = 0;
       }
+      // Lookup tables that replace binary searches per interval.
+      const int oa = g.offset(top)[a];
+      t.coarse_begin.resize(static_cast<std::size_t>(d[a]) + 1);
+      for (int ca = 0, i = 0; ca <= d[a]; ++ca) {
+        while (i < static_cast<int>(n) && t.a_coarse[i] - oa < ca) ++i;
+        t.coarse_begin[ca] = i;
+      }
+      t.reach_lo.resize(n);
+      t.reach_hi.resize(n);
+      for (int i = 0, lo = 0, hi = 0; i < static_cast<int>(n); ++i) {
+        while (t.pos_m[lo] < t.pos_m[i] - trunc_m - eps) ++lo;
+        while (hi < static_cast<int>(n) && t.pos_m[hi] <= t.pos_m[i] + trunc_m + eps) ++hi;
+        t.reach_lo[i] = lo;
+        t.reach_hi[i] = hi;
+      }
     }
   }
 }
@@ -117,56 +134,107 @@ int MultiresEdt::collectLines(int pass, int gb, int gc) {
   const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
   const Index3& d = g.dims();
   const int top = g.coarsestLevel();
-  lines_.clear();
-  int slots = 0;
-  std::array<std::uint32_t, grid::kMaxLevels> stack_mem{};
-  std::array<std::uint32_t, grid::kMaxLevels> stack_slab{};
-  std::array<std::uint32_t, grid::kMaxLevels> stack_local{};
-  std::array<int, grid::kMaxLevels> b_first{};
-  for (int j = 0; j <= top; ++j) b_first[j] = std::max(gb * (1 << (top - j)), g.offset(j)[b]);
+  int count = 0;
   auto inside = [&](int j, int vb, int vc) {
     const Index3& o = g.offset(j);
     return vb - o[b] >= 0 && vb - o[b] < d[b] && vc - o[c] >= 0 && vc - o[c] < d[c];
   };
   // Depth-first over the cross-section quadtree below the coarsest cell; children in Morton order.
-  auto visit = [&](auto&& self, int j, int vb, int vc) -> void {
-    stack_slab[j] = static_cast<std::uint32_t>(slots++ * d[a]);
-    stack_mem[j] = static_cast<std::uint32_t>(g.wrapIndex(axisVector(a, 0, b, vb, c, vc)));
-    stack_local[j] = local_offset_[pass][j] +
-                     static_cast<std::uint32_t>(((vb - b_first[j]) * d[c] + (vc - g.offset(j)[c])) * d[a]);
-    const bool covered = j > 0 && inside(j - 1, 2 * vb, 2 * vc) && inside(j - 1, 2 * vb + 1, 2 * vc + 1);
+  // lines_ is sized for the largest group; a line copies its ancestors' cross parts from its parent.
+  auto visit = [&](auto&& self, int parent, int j, int vb, int vc) -> void {
+    const int me = count++;
+    Line& line = lines_[me];
+    const int b_first = std::max(gb * (1 << (top - j)), g.offset(j)[b]);
+    line.cross_mem[j] = static_cast<std::uint32_t>(g.wrapIndex(axisVector(a, 0, b, vb, c, vc)));
+    line.cross_slab[j] = static_cast<std::uint32_t>(me * d[a]);
+    line.cross_local[j] = local_offset_[pass][j] +
+                          static_cast<std::uint32_t>(((vb - b_first) * d[c] + (vc - g.offset(j)[c])) * d[a]);
+    for (int i = j + 1; i <= top; ++i) {
+      const Line& up = lines_[parent];
+      line.cross_mem[i] = up.cross_mem[i];
+      line.cross_slab[i] = up.cross_slab[i];
+      line.cross_local[i] = up.cross_local[i];
+    }
     // Every node has a line: its own when not covered, else a virtual one for its far cells.
-    Line& line = lines_.emplace_back();
+    const bool covered = j > 0 && inside(j - 1, 2 * vb, 2 * vc) && inside(j - 1, 2 * vb + 1, 2 * vc + 1);
     line.level = j;
     line.own = !covered;
     line.leaf = true;
-    for (int i = j; i <= top; ++i) {
-      line.cross_mem[i] = stack_mem[i];
-      line.cross_slab[i] = stack_slab[i];
-      line.cross_local[i] = stack_local[i];
-    }
     if (j == 0) return;
-    const std::size_t me = lines_.size() - 1;
     for (int q = 0; q < 4; ++q) {
       const int cb = 2 * vb + (q & 1), cc = 2 * vc + (q >> 1);
       if (inside(j - 1, cb, cc)) {
         lines_[me].leaf = false;
-        self(self, j - 1, cb, cc);
+        self(self, me, j - 1, cb, cc);
       }
     }
   };
-  visit(visit, top, gb, gc);
-  return static_cast<int>(lines_.size());
+  visit(visit, 0, top, gb, gc);
+  return count;
 }
 
-void MultiresEdt::markDilated(std::uint8_t* grid, int /*axis*/, const Index3& coarse) {
-  // Marks are stored undilated; runPass dilates them along its scan axis when it reads them.
+void MultiresEdt::mark(int pass, const Index3& coarse) {
+  // Marks are stored undilated; runPass dilates them along its scan axis when it reads them. Pass 3 is
+  // the change mask.
   const grid::Geometry& g = geometry_;
-  if (g.isInside(g.coarsestLevel(), coarse)) grid[g.wrapIndex(coarse)] = 1;
+  if (!g.isInside(g.coarsestLevel(), coarse)) return;
+  const std::size_t w = g.wrapIndex(coarse);
+  if (pass == 3) {
+    if (!blocks_[w]) block_list_.push_back(static_cast<std::uint32_t>(w));
+    blocks_[w] = 1;
+    return;
+  }
+  indicator_[pass][w] = 1;
+  const Index3& d = g.dims();
+  const int b = kCrossB[pass], c = kCrossC[pass];
+  columns_[pass][static_cast<std::size_t>(coarse[b] & (d[b] - 1)) * d[c] + (coarse[c] & (d[c] - 1))] = 1;
 }
 
-void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* in, float* out,
-                          const std::uint8_t* indicator, std::uint8_t* next, bool compare) {
+void MultiresEdt::setFinite(int pass, std::size_t w, bool finite) {
+  // Bit 0: the block has a finite output now; bit 1: it had one before this update (saved on its
+  // first write, bit 2); finite_touched_ lists the blocks whose bits 1-2 endUpdateFinite clears.
+  std::uint8_t& f = finite_[pass][w];
+  if (!(f & 4)) {
+    finite_touched_[pass].push_back(static_cast<std::uint32_t>(w));
+    f = static_cast<std::uint8_t>(4 | ((f & 1) << 1));
+  }
+  f = static_cast<std::uint8_t>((f & ~1) | (finite ? 1 : 0));
+}
+
+void MultiresEdt::endUpdateFinite() {
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const std::uint32_t w : finite_touched_[pass]) finite_[pass][w] &= 1;
+    finite_touched_[pass].clear();
+  }
+}
+
+void MultiresEdt::rebuildFinite() {
+  // After a dense batch: a block is finite if any slot of its cells holds a finite value (occluded
+  // cells too, which only makes the flags conservative).
+  const grid::Geometry& g = geometry_;
+  const int top = g.coarsestLevel();
+  const Index3& d = g.dims();
+  const float* grids[2] = {dz_sq_.data(), dzx_sq_.data()};
+  for (int pass = 0; pass < 2; ++pass) {
+    std::fill(finite_[pass].begin(), finite_[pass].end(), 0);
+    finite_touched_[pass].clear();
+    for (int j = 0; j <= top; ++j) {
+      const Index3& oj = g.offset(j);
+      const float* level = grids[pass] + static_cast<std::size_t>(j) * g.cellsPerLevel();
+      for (int sx = 0; sx < d.x(); ++sx)
+        for (int sy = 0; sy < d.y(); ++sy)
+          for (int sz = 0; sz < d.z(); ++sz) {
+            if (level[g.wrapIndex(Index3(sx, sy, sz))] >= trunc_sq_m2_) continue;
+            const Index3 v(oj.x() + ((sx - oj.x()) & (d.x() - 1)), oj.y() + ((sy - oj.y()) & (d.y() - 1)),
+                           oj.z() + ((sz - oj.z()) & (d.z() - 1)));
+            finite_[pass][g.wrapIndex(grid::parentOf(v, top - j))] = 1;
+          }
+    }
+  }
+}
+
+void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* in, float* out, bool sparse,
+                          bool compare) {
   const grid::Geometry& g = geometry_;
   const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
   const int top = g.coarsestLevel();
@@ -180,52 +248,59 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
       *ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     }
   } timer{&stats_.pass_ms[pass], t0};
+  // Memory stride of the scan axis in an indicator (wrapIndex order: z fastest).
+  const std::size_t a_stride = a == 0 ? static_cast<std::size_t>(d.y()) * d.z() : (a == 1 ? d.z() : 1);
+  std::uint8_t* indicator = indicator_[pass].data();
   for (int gb = o[b]; gb < o[b] + d[b]; ++gb) {
-    // Batch x and y passes work on a local copy of the row with the scan axis contiguous; a sparse
-    // batch skips rows without a marked cell (their outputs are T^2 already).
-    bool local = false;
-    if (pass != 0 && indicator == nullptr) {
-      local = true;
-    } else if (pass != 0 && sparse_batch_run_) {
-      for (int gc = o[c]; gc < o[c] + d[c] && !local; ++gc)
-        for (int va = o[a]; va < o[a] + d[a]; ++va) {
-          if (indicator[g.wrapIndex(axisVector(a, va, b, gb, c, gc))] != 0) {
-            local = true;
-            break;
-          }
-        }
-      if (!local) continue;
-      local = false;  // sparse: gathering the few marked lines directly is cheaper than copying rows
-    }
+    std::uint8_t* columns = columns_[pass].data() + static_cast<std::size_t>(gb & (d[b] - 1)) * d[c];
+    // Rows without a marked column have nothing to do (their outputs are T^2 in a sparse batch).
+    if (sparse && std::find(columns, columns + d[c], 1) == columns + d[c]) continue;
+    // The dense x and y passes work on a local copy of the row with the scan axis contiguous; sparse
+    // passes gather the few marked lines directly, which is cheaper than copying rows.
+    const bool local = !sparse && pass != 0;
     if (local) copyRow(pass, gb, in, local_.data(), true);
     for (int gc = o[c]; gc < o[c] + d[c]; ++gc) {
-      if (indicator == nullptr) {
+      if (!sparse) {
         const int n = collectLines(pass, gb, gc);
-        processInterval(pass, n, gb, gc, o[a], o[a] + d[a] - 1, occupancy, in, out, next, compare, pass != 0);
+        processInterval(pass, n, gb, gc, o[a], o[a] + d[a] - 1, kAllInputs, occupancy, in, out, compare,
+                        local, false);
         continue;
       }
-      // The marked cells of this column, dilated by T along the scan axis.
+      std::uint8_t& column = columns[gc & (d[c] - 1)];
+      if (!column) continue;
+      column = 0;
+      // The marked cells of this column (2), dilated by T along the scan axis (1); the pass consumes
+      // its marks.
+      const std::size_t col_base = g.wrapIndex(axisVector(a, 0, b, gb, c, gc));
+      auto at = [&](int i) {
+        return col_base + static_cast<std::size_t>((o[a] + i) & (d[a] - 1)) * a_stride;
+      };
       const int dil = dilation_cells_[a];
-      bool any = false;
       int prev_mark = -1000000000;
       for (int i = 0; i < d[a]; ++i) {
-        const bool m = indicator[g.wrapIndex(axisVector(a, o[a] + i, b, gb, c, gc))] != 0;
+        std::uint8_t& cell = indicator[at(i)];
+        const bool m = cell != 0;
+        cell = 0;
         if (m) {
           for (int k = std::max(0, std::max(prev_mark + dil + 1, i - dil)); k < i; ++k) marks_[k] = 1;
           prev_mark = i;
-          any = true;
         }
-        marks_[i] = (m || i - prev_mark <= dil) ? 1 : 0;
+        marks_[i] = m ? 2 : (i - prev_mark <= dil ? 1 : 0);
       }
-      if (!any) continue;
       const int n = collectLines(pass, gb, gc);
       if (sparse_batch_run_) {
         // One interval from the first to the last marked cell, so that in-place outputs are never
         // read again as inputs of a later interval of the same group.
+        // Unmarked cells have T^2 inputs (no obstacle for the z pass): only the marked ones are read.
         int first = 0, last = d[a] - 1;
         while (!marks_[first]) ++first;
         while (!marks_[last]) --last;
-        processInterval(pass, n, gb, gc, o[a] + first, o[a] + last, occupancy, in, out, next, compare, local);
+        int first_mark = first, last_mark = last;
+        while (marks_[first_mark] != 2) ++first_mark;
+        while (marks_[last_mark] != 2) --last_mark;
+        const std::array<int, 2> inputs = {o[a] + first_mark, o[a] + last_mark};
+        processInterval(pass, n, gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out, compare,
+                        local, false);
         continue;
       }
       for (int i = 0; i < d[a];) {
@@ -235,7 +310,26 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         }
         int e = i;
         while (e + 1 < d[a] && marks_[e + 1]) ++e;
-        processInterval(pass, n, gb, gc, o[a] + i, o[a] + e, occupancy, in, out, next, compare, local);
+        // An envelope pass whose inputs within T are T^2, before and after this update, keeps T^2
+        // outputs: only the marked cells are written (those whose slot or line changed), without a
+        // scan. Not near the outer window's faces along the scan axis, where inputs may have left.
+        bool fill = false;
+        if (pass != 0 && track_finite_ && i - dil >= 0 && e + dil < d[a]) {
+          const std::uint8_t* fin = finite_[pass - 1].data();
+          fill = true;
+          for (int k = i - dil; k <= e + dil && fill; ++k) fill = (fin[at(k)] & 3) == 0;
+        }
+        if (!fill) {
+          processInterval(pass, n, gb, gc, o[a] + i, o[a] + e, kAllInputs, occupancy, in, out, compare, local,
+                          false);
+        } else {
+          for (int k = i; k <= e; ++k) {
+            if (marks_[k] == 2) {
+              processInterval(pass, n, gb, gc, o[a] + k, o[a] + k, kAllInputs, nullptr, in, out, compare,
+                              local, true);
+            }
+          }
+        }
         i = e + 1;
       }
     }
@@ -263,11 +357,13 @@ void MultiresEdt::markObstacleBlocks(const std::uint8_t* occupancy) {
         for (int sz = 0; sz < d.z(); ++sz) mx = std::max(mx, col[sz]);
         if (mx < thr) continue;
         const int vy = oj.y() + ((sy - oj.y()) & (d.y() - 1));
+        int last_block = std::numeric_limits<int>::min();  // the column's cells share their block's x, y
         for (int sz = 0; sz < d.z(); ++sz) {
           if (col[sz] < thr) continue;
           const Index3 v(vx, vy, oj.z() + ((sz - oj.z()) & (d.z() - 1)));
-          if (!g.isActive(j, v)) continue;  // occluded cells hold stale values
-          markDilated(indicator_[0].data(), 2, grid::parentOf(v, s));
+          if ((v.z() >> s) == last_block || !g.isActive(j, v)) continue;  // occluded cells hold stale values
+          last_block = v.z() >> s;
+          mark(0, grid::parentOf(v, s));
         }
       }
     }
@@ -307,8 +403,8 @@ void MultiresEdt::copyRow(int pass, int gb, const float* from, float* to, bool t
 }
 
 void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a0, int a1,
-                                  const std::uint8_t* occupancy, const float* in, float* out,
-                                  std::uint8_t* next, bool compare, bool local) {
+                                  std::array<int, 2> inputs, const std::uint8_t* occupancy, const float* in,
+                                  float* out, bool compare, bool local, bool fill) {
   const grid::Geometry& g = geometry_;
   const int a = kScanAxis[pass];
   const int top = g.coarsestLevel();
@@ -316,6 +412,7 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   const double trunc_m = options_.truncation_m;
   const double eps = 1e-7;
   const float t2 = trunc_sq_m2_;
+  const int d_a = g.dims()[a];
 
   // Vertex ranges per level and kind (0 own, 1-2 virtual): {out_lo, out_hi, in_lo, in_hi}.
   struct Range {
@@ -327,9 +424,9 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     if (have[k]) return ranges[k];
     have[k] = 1;
     const LineTemplate& t = templates_[pass][k];
-    const auto cb = t.a_coarse.begin();
-    const int c_lo = static_cast<int>(std::lower_bound(cb, t.a_coarse.end(), a0) - cb);
-    const int c_hi = static_cast<int>(std::upper_bound(cb, t.a_coarse.end(), a1) - cb);
+    auto coarseBegin = [&](long long va) { return t.coarse_begin[std::clamp<long long>(va - oa, 0, d_a)]; };
+    const int c_lo = coarseBegin(a0), c_hi = coarseBegin(a1 + 1LL);
+    const int in_c_lo = coarseBegin(inputs[0]), in_c_hi = coarseBegin(inputs[1] + 1LL);
     const int seg_lo[3] = {t.own_lo, t.virt_lo[0], t.virt_lo[1]};
     const int seg_hi[3] = {t.own_hi, t.virt_hi[0], t.virt_hi[1]};
     for (int q = 0; q < 3; ++q) {
@@ -340,10 +437,9 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
         r = {0, 0, 0, 0};
         continue;
       }
-      const auto pb = t.pos_m.begin();
-      const double lo_m = t.pos_m[r.out_lo] - trunc_m - eps, hi_m = t.pos_m[r.out_hi - 1] + trunc_m + eps;
-      r.in_lo = static_cast<int>(std::lower_bound(pb, t.pos_m.end(), lo_m) - pb);
-      r.in_hi = static_cast<int>(std::upper_bound(pb, t.pos_m.end(), hi_m) - pb);
+      r.in_lo = std::max(t.reach_lo[r.out_lo], in_c_lo);
+      r.in_hi = t.reach_hi[r.out_hi - 1];
+      r.in_hi = std::max(r.in_lo, std::min(r.in_hi, in_c_hi));
     }
     return ranges[k];
   };
@@ -356,20 +452,48 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     }
   };
 
-  // Reset the merge buffer where this interval writes.
-  for (int li = 0; li < num_lines; ++li) {
-    const Line& line = lines_[li];
-    const LineTemplate& t = templates_[pass][line.level];
-    const auto& rs = rangesFor(line.level);
-    for (int q = line.own ? 0 : 1; q < (line.own ? 1 : 3); ++q) {
-      forRuns(t, rs[q].out_lo, rs[q].out_hi, [&](int j, int b, int e) {
-        if (line.leaf && j == line.level) return;  // written directly
-        float* slab = slab_.data() + line.cross_slab[j];
-        const std::uint32_t* ag = t.a_grid.data();
-        for (int i = b; i < e; ++i) slab[ag[i]] = t2;
-      });
+  // Calls fn(line, t, level, begin, end) for every run of output vertices of the group's lines (own
+  // or virtual ranges), or only for the merged ones (shared cells, written through the merge buffer).
+  auto forOutputRuns = [&](bool merged_only, auto&& fn) {
+    for (int li = 0; li < num_lines; ++li) {
+      const Line& line = lines_[li];
+      const LineTemplate& t = templates_[pass][line.level];
+      const auto& rs = rangesFor(line.level);
+      for (int q = line.own ? 0 : 1; q < (line.own ? 1 : 3); ++q) {
+        forRuns(t, rs[q].out_lo, rs[q].out_hi, [&](int j, int b, int e) {
+          if (merged_only && line.leaf && j == line.level) return;  // written directly
+          fn(line, t, j, b, e);
+        });
+      }
     }
+  };
+  const bool track_finite = compare && pass < 2 && track_finite_;
+  auto finishFinite = [&] {
+    if (!track_finite) return;
+    const int b = kCrossB[pass], c = kCrossC[pass];
+    for (int va = a0; va <= a1; ++va) {
+      setFinite(pass, g.wrapIndex(axisVector(a, va, b, gb, c, gc)), finite_a_[va - oa] != 0);
+      finite_a_[va - oa] = 0;
+    }
+  };
+  if (fill) {
+    // Every input within T is T^2 (runPass checked): so is every output, written without a scan.
+    stats_.filled_blocks += a1 - a0 + 1;
+    forOutputRuns(false, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
+      float* dst = out + line.cross_mem[j];
+      const std::uint32_t* am = t.a_mem.data();
+      for (int i = b; i < e; ++i) dst[am[i]] = t2;
+    });
+    finishFinite();
+    return;
   }
+
+  // Reset the merge buffer where this interval writes.
+  forOutputRuns(true, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
+    float* slab = slab_.data() + line.cross_slab[j];
+    const std::uint32_t* ag = t.a_grid.data();
+    for (int i = b; i < e; ++i) slab[ag[i]] = t2;
+  });
 
   bool any_changed = false;
   // A leaf line's own-level cells belong to it alone: written straight to the output, compared first.
@@ -378,18 +502,35 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     *dst = local ? local_.data() + line.cross_local[j] : out + line.cross_mem[j];
     *idx = local ? t.a_grid.data() : t.a_mem.data();
   };
-  const bool finite_marks = sparse_batch_run_;
-  auto store = [&](float* dst, float val, std::int32_t a_coarse) {
-    if (compare && (finite_marks ? val < t2 : *dst != val)) {
+  // Notes a changed output for the next pass, and a finite output for finite_.
+  auto note = [&](const float* dst, float val, std::int32_t a_coarse) {
+    if (*dst != val) {
       changed_a_[a_coarse - oa] = 1;
       any_changed = true;
     }
+    if (track_finite && val < t2) finite_a_[a_coarse - oa] = 1;
+  };
+  // A sparse batch starts from T^2 outputs (in place too: an output is at most its input, so a T^2
+  // output has a T^2 input), so it writes only finite values, and those mark the next pass.
+  const bool sparse_batch = sparse_batch_run_;
+  auto store = [&](float* dst, float val, std::int32_t a_coarse) {
+    if (sparse_batch) {
+      if (val < t2) {
+        *dst = val;
+        changed_a_[a_coarse - oa] = 1;
+        any_changed = true;
+        if (track_finite) finite_a_[a_coarse - oa] = 1;
+      }
+      return;
+    }
+    if (compare) note(dst, val, a_coarse);
     *dst = val;
   };
   // Empty line (nothing nearer than T): its direct cells become T^2. In local mode they already are,
-  // since the local row holds the inputs, which are all T^2 over the line's input range.
+  // since the local row holds the inputs, which are all T^2 over the line's input range; in a sparse
+  // batch they start at T^2.
   auto fillEmpty = [&](const Line& line, const LineTemplate& t, int out_lo, int out_hi) {
-    if (local || !line.leaf) return;
+    if (local || sparse_batch || !line.leaf) return;
     forRuns(t, out_lo, out_hi, [&](int j, int b, int e) {
       if (j != line.level) return;
       float* dst;
@@ -402,7 +543,9 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   double* pos = env_pos_.data();
   double* f = env_f_.data();
   double* z = env_z_.data();
-  int* v = env_v_.data();
+  double* ep = env_ep_.data();
+  double* ef = env_ef_.data();
+  double* eg = env_eg_.data();
   for (int li = 0; li < num_lines; ++li) {
     const Line& line = lines_[li];
     const LineTemplate& t = templates_[pass][line.level];
@@ -412,6 +555,48 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
       if (out_lo >= out_hi) continue;
       stats_.lines += 1;
       stats_.vertices += in_hi - in_lo;
+      stats_.pass_vertices[pass] += in_hi - in_lo;
+      if (pass == 0 && sparse_batch) {
+        // L1 along z in a sparse batch: only the obstacles (in the marked cells) and the outputs within
+        // T of them; the same arithmetic as the scan below: min(x - last obstacle, next obstacle - x).
+        int n = 0;
+        forRuns(t, in_lo, in_hi, [&](int j, int b, int e) {
+          const std::uint8_t* occ = occupancy + line.cross_mem[j];
+          const std::uint32_t* am = t.a_mem.data();
+          for (int i = b; i < e; ++i) {
+            pos[n] = t.pos_m[i];
+            n += obstacle_[occ[am[i]]] ? 1 : 0;
+          }
+        });
+        if (n == 0) continue;
+        const auto pb = t.pos_m.begin();
+        const int env_lo =
+            static_cast<int>(std::lower_bound(pb + out_lo, pb + out_hi, pos[0] - trunc_m - eps) - pb);
+        const int env_hi =
+            static_cast<int>(std::upper_bound(pb + env_lo, pb + out_hi, pos[n - 1] + trunc_m + eps) - pb);
+        const double inf = std::numeric_limits<double>::infinity();
+        int k = 0;  // first obstacle after x
+        forRuns(t, env_lo, env_hi, [&](int j, int b, int e) {
+          const bool direct = line.leaf && j == line.level;
+          float* slab = slab_.data() + line.cross_slab[j];
+          float* dst = nullptr;
+          const std::uint32_t* idx = nullptr;
+          if (direct) directTarget(line, j, &dst, &idx);
+          for (int i = b; i < e; ++i) {
+            const double x = t.pos_m[i];
+            while (k < n && pos[k] <= x) ++k;
+            const double dist = std::min(k > 0 ? x - pos[k - 1] : inf, k < n ? pos[k] - x : inf);
+            const float sq = std::min(t2, static_cast<float>(dist * dist));
+            if (direct) {
+              store(dst + idx[i], sq, t.a_coarse[i]);
+            } else {
+              float& m = slab[t.a_grid[i]];
+              if (sq < m) m = sq;
+            }
+          }
+        });
+        continue;
+      }
       if (pass == 0) {
         // L1 along z: forward distance from the last obstacle (-1 marks an obstacle), then backward.
         double last = -std::numeric_limits<double>::infinity();
@@ -473,36 +658,48 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
         const std::uint32_t* am = local ? t.a_grid.data() : t.a_mem.data();
         for (int i = b; i < e; ++i) {
           const float fi = src[am[i]];
-          if (fi < t2) {
-            pos[n] = t.pos_m[i];
-            f[n] = fi;
-            ++n;
-          }
+          pos[n] = t.pos_m[i];
+          f[n] = fi;
+          n += fi < t2 ? 1 : 0;
         }
       });
       if (n == 0) {
         fillEmpty(line, t, out_lo, out_hi);
         continue;
       }
+      // The envelope's parabolas k: vertex position ep[k], value ef[k], ef + ep^2 in eg[k], and the
+      // interval [z[k], z[k + 1]) where they are lowest.
       int kk = 0;
-      v[0] = 0;
+      ep[0] = pos[0];
+      ef[0] = f[0];
+      eg[0] = f[0] + pos[0] * pos[0];
       z[0] = -std::numeric_limits<double>::infinity();
       z[1] = std::numeric_limits<double>::infinity();
       for (int qq = 1; qq < n; ++qq) {
-        const double fq = f[qq] + pos[qq] * pos[qq];
-        int p = v[kk];
-        double s = (fq - (f[p] + pos[p] * pos[p])) / (2.0 * (pos[qq] - pos[p]));
+        const double pq = pos[qq];
+        const double gq = f[qq] + pq * pq;
+        double s = (gq - eg[kk]) / (2.0 * (pq - ep[kk]));
         while (s <= z[kk]) {  // ends at kk = 0, where z = -inf
-          p = v[--kk];
-          s = (fq - (f[p] + pos[p] * pos[p])) / (2.0 * (pos[qq] - pos[p]));
+          --kk;
+          s = (gq - eg[kk]) / (2.0 * (pq - ep[kk]));
         }
         ++kk;
-        v[kk] = qq;
+        ep[kk] = pq;
+        ef[kk] = f[qq];
+        eg[kk] = gq;
         z[kk] = s;
         z[kk + 1] = std::numeric_limits<double>::infinity();
       }
+      // A sparse batch leaves the outputs farther than T from every finite input at T^2.
+      int env_lo = out_lo, env_hi = out_hi;
+      if (sparse_batch) {
+        const auto pb = t.pos_m.begin();
+        env_lo = static_cast<int>(std::lower_bound(pb + out_lo, pb + out_hi, pos[0] - trunc_m - eps) - pb);
+        env_hi =
+            static_cast<int>(std::upper_bound(pb + env_lo, pb + out_hi, pos[n - 1] + trunc_m + eps) - pb);
+      }
       int e_idx = 0;
-      forRuns(t, out_lo, out_hi, [&](int j, int b, int e) {
+      forRuns(t, env_lo, env_hi, [&](int j, int b, int e) {
         if (line.leaf && j == line.level) {
           float* dst;
           const std::uint32_t* idx;
@@ -510,8 +707,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
           for (int i = b; i < e; ++i) {
             const double x = t.pos_m[i];
             while (z[e_idx + 1] < x) ++e_idx;
-            const double dx = x - pos[v[e_idx]];
-            store(dst + idx[i], std::min(t2, static_cast<float>(dx * dx + f[v[e_idx]])), t.a_coarse[i]);
+            const double dx = x - ep[e_idx];
+            store(dst + idx[i], std::min(t2, static_cast<float>(dx * dx + ef[e_idx])), t.a_coarse[i]);
           }
           return;
         }
@@ -519,8 +716,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
         for (int i = b; i < e; ++i) {
           const double x = t.pos_m[i];
           while (z[e_idx + 1] < x) ++e_idx;
-          const double dx = x - pos[v[e_idx]];
-          const float val = static_cast<float>(dx * dx + f[v[e_idx]]);
+          const double dx = x - ep[e_idx];
+          const float val = static_cast<float>(dx * dx + ef[e_idx]);
           float& m = slab[t.a_grid[i]];
           if (val < m) m = val;
         }
@@ -529,39 +726,24 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   }
 
   // Write the merged values; note which coarse cells along the scan axis changed.
-  for (int li = 0; li < num_lines; ++li) {
-    const Line& line = lines_[li];
-    const LineTemplate& t = templates_[pass][line.level];
-    const auto& rs = rangesFor(line.level);
-    for (int q = line.own ? 0 : 1; q < (line.own ? 1 : 3); ++q) {
-      forRuns(t, rs[q].out_lo, rs[q].out_hi, [&](int j, int b, int e) {
-        if (line.leaf && j == line.level) return;  // written directly
-        const float* slab = slab_.data() + line.cross_slab[j];
-        float* dst = local ? local_.data() + line.cross_local[j] : out + line.cross_mem[j];
-        const std::uint32_t* am = local ? t.a_grid.data() : t.a_mem.data();
-        const std::uint32_t* ag = t.a_grid.data();
-        if (!compare) {
-          for (int i = b; i < e; ++i) dst[am[i]] = slab[ag[i]];
-          return;
-        }
-        for (int i = b; i < e; ++i) {
-          const float val = slab[ag[i]];
-          if (finite_marks ? val < t2 : dst[am[i]] != val) {
-            changed_a_[t.a_coarse[i] - oa] = 1;
-            any_changed = true;
-          }
-          dst[am[i]] = val;
-        }
-      });
+  forOutputRuns(true, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
+    const float* slab = slab_.data() + line.cross_slab[j];
+    float* dst = local ? local_.data() + line.cross_local[j] : out + line.cross_mem[j];
+    const std::uint32_t* am = local ? t.a_grid.data() : t.a_mem.data();
+    const std::uint32_t* ag = t.a_grid.data();
+    if (!compare) {
+      for (int i = b; i < e; ++i) dst[am[i]] = slab[ag[i]];
+      return;
     }
-  }
-  if (!compare || !any_changed || next == nullptr) return;
+    for (int i = b; i < e; ++i) store(dst + am[i], slab[ag[i]], t.a_coarse[i]);
+  });
+  finishFinite();
+  if (!compare || !any_changed) return;
   const int b = kCrossB[pass], c = kCrossC[pass];
-  const int next_axis = pass == 2 ? -1 : kScanAxis[pass + 1];
   for (int va = a0; va <= a1; ++va) {
     if (!changed_a_[va - oa]) continue;
     changed_a_[va - oa] = 0;
-    markDilated(next, next_axis, axisVector(a, va, b, gb, c, gc));
+    if (pass < 2 || mark_mask_) mark(pass + 1, axisVector(a, va, b, gb, c, gc));
   }
 }
 

@@ -74,18 +74,22 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
   dilation_cells_ = {dil, dil, dil};
   dist_sq_.assign(g.totalCells(), trunc_sq_m2_);
   for (auto& ind : indicator_) ind.assign(g.cellsPerLevel(), 0);
+  const int cross[3][2] = {{0, 1}, {1, 2}, {0, 2}};
+  for (int pass = 0; pass < 3; ++pass) {
+    columns_[pass].assign(static_cast<std::size_t>(g.dims()[cross[pass][0]]) * g.dims()[cross[pass][1]], 0);
+  }
   if (options_.incremental) {
     dz_sq_.assign(g.totalCells(), trunc_sq_m2_);
     dzx_sq_.assign(g.totalCells(), trunc_sq_m2_);
     blocks_.assign(g.cellsPerLevel(), 0);
-    dirty_.assign(g.cellsPerLevel(), 0);
+    track_finite_ = g.numLevels() > 1;
+    for (auto& f : finite_) f.assign(track_finite_ ? g.cellsPerLevel() : 0, 0);
   }
   // Scratch bounds: a line has at most L * d vertices; a group has at most
   // sum_j min(2^(top-j), d_b) * min(2^(top-j), d_c) cross-section nodes, each a slab row of d_a floats.
   const Index3& d = g.dims();
   const int max_d = d.maxCoeff();
   std::size_t max_nodes = 0, max_lines = 0;
-  const int cross[3][2] = {{0, 1}, {1, 2}, {0, 2}};
   for (const auto& bc : cross) {
     std::size_t nodes = 0;
     for (int j = 0; j <= top; ++j) {
@@ -111,21 +115,27 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
     max_local = std::max(max_local, off);
   }
   local_.assign(max_local, trunc_sq_m2_);
-  lines_.reserve(max_lines);
+  lines_.resize(max_lines);
   const std::size_t max_vertices =
       static_cast<std::size_t>(g.numLevels()) * static_cast<std::size_t>(max_d) + 2;
   env_pos_.resize(max_vertices);
   env_f_.resize(max_vertices);
   env_z_.resize(max_vertices + 1);
-  env_v_.resize(max_vertices);
+  env_ep_.resize(max_vertices);
+  env_ef_.resize(max_vertices);
+  env_eg_.resize(max_vertices);
   l1_fw_.resize(max_vertices);
   changed_a_.assign(static_cast<std::size_t>(max_d), 0);
+  finite_a_.assign(static_cast<std::size_t>(max_d), 0);
   marks_.assign(static_cast<std::size_t>(max_d), 0);
   for (auto& per_pass : templates_) {
     for (int k = 0; k <= top; ++k) {
       LineTemplate& t = per_pass[k];
       t.level.reserve(max_vertices);
       t.a_mem.reserve(max_vertices);
+      t.coarse_begin.reserve(static_cast<std::size_t>(max_d) + 1);
+      t.reach_lo.reserve(max_vertices);
+      t.reach_hi.reserve(max_vertices);
       t.a_grid.reserve(max_vertices);
       t.a_coarse.reserve(max_vertices);
       t.pos_m.reserve(max_vertices);
@@ -163,21 +173,28 @@ Status MultiresEdt::computeBatch(const occupancy::OccupancyGrid& grid) {
   if (options_.sparse_batch) {
     // Everything starts at T^2; only blocks within T of an obstacle (then of a finite distance) along
     // the scan axis are scanned. In place when there is one grid.
+    // The indicators are all zero here: every pass consumes its marks.
     for (std::vector<float>* v : {&dist_sq_, &dz_sq_, &dzx_sq_})
       std::fill(v->begin(), v->end(), trunc_sq_m2_);
-    for (auto& ind : indicator_) std::fill(ind.begin(), ind.end(), 0);
+    for (int pass = 0; pass < 2 && track_finite_; ++pass) {
+      std::fill(finite_[pass].begin(), finite_[pass].end(), 0);
+      finite_touched_[pass].clear();
+    }
     markObstacleBlocks(occ);
     sparse_batch_run_ = true;
-    runPass(0, occ, nullptr, out0, indicator_[0].data(), indicator_[1].data(), true);
-    runPass(1, nullptr, out0, out1, indicator_[1].data(), indicator_[2].data(), true);
-    runPass(2, nullptr, out1, dist_sq_.data(), indicator_[2].data(), nullptr, true);
+    mark_mask_ = false;
+    runPass(0, occ, nullptr, out0, true, true);
+    runPass(1, nullptr, out0, out1, true, true);
+    runPass(2, nullptr, out1, dist_sq_.data(), true, true);
     sparse_batch_run_ = false;
   } else {
     // Dense: every line in full; a group's inputs are all read before any of its outputs is written.
-    runPass(0, occ, nullptr, out0, nullptr, nullptr, false);
-    runPass(1, nullptr, out0, out1, nullptr, nullptr, false);
-    runPass(2, nullptr, out1, dist_sq_.data(), nullptr, nullptr, false);
+    runPass(0, occ, nullptr, out0, false, false);
+    runPass(1, nullptr, out0, out1, false, false);
+    runPass(2, nullptr, out1, dist_sq_.data(), false, false);
+    if (track_finite_) rebuildFinite();
   }
+  if (track_finite_) endUpdateFinite();
   initialised_ = true;
   axis_grids_valid_ = options_.incremental;
   return Status::ok();
@@ -194,7 +211,9 @@ void MultiresEdt::markDirtyFromScroll(const ScrollStep& step) {
     const grid::Box coarse{Index3(grid::parentOf(box.lo, s).array() - grow),
                            Index3(grid::parentOf(Index3(box.hi.array() - 1), s).array() + 1 + grow)};
     const grid::Box window = grid::windowBox(g.offset(top), d);
-    grid::forEachCell(coarse.intersect(window), [&](const Index3& v) { dirty_[g.wrapIndex(v)] = 1; });
+    grid::forEachCell(coarse.intersect(window), [&](const Index3& v) {
+      for (int pass = 0; pass < 4; ++pass) mark(pass, v);
+    });
   };
   for (int l = 0; l < g.numLevels(); ++l) {
     const grid::Box wo = grid::windowBox(step.old_offsets[l], d);
@@ -240,38 +259,37 @@ Result<ChangeMask> MultiresEdt::update(const occupancy::OccupancyGrid& grid, con
   stats_ = {};
   if (!delta.scrolls.empty()) adoptGeometry(grid.geometry().offsets());
   buildObstacleTable(grid.params());
-  for (auto& ind : indicator_) std::fill(ind.begin(), ind.end(), 0);
-  std::fill(blocks_.begin(), blocks_.end(), 0);
-  if (!delta.scrolls.empty()) {
-    std::fill(dirty_.begin(), dirty_.end(), 0);
-    for (const ScrollStep& step : delta.scrolls) markDirtyFromScroll(step);
-    // Outputs within T along each scan axis of a dirty block may change.
-    grid::forEachCell(grid::windowBox(g.offset(top), g.dims()), [&](const Index3& v) {
-      if (!dirty_[g.wrapIndex(v)]) return;
-      markDilated(indicator_[0].data(), 2, v);
-      markDilated(indicator_[1].data(), 0, v);
-      markDilated(indicator_[2].data(), 1, v);
-      blocks_[g.wrapIndex(v)] = 1;
-    });
-  }
+  // The indicators are all zero here (every pass consumes its marks), and so is the change mask.
+  // A scroll marks its dirty blocks (markDirtyFromScroll) for every pass and the change mask: outputs
+  // within T along each scan axis of a dirty block may change.
+  for (const ScrollStep& step : delta.scrolls) markDirtyFromScroll(step);
   for (const occupancy::CellChange& ch : delta.changes) {
     if (ch.level < 0 || ch.level >= g.numLevels()) continue;  // from outside: ignore bad levels
-    const Index3 coarse = grid::parentOf(ch.cell, top - ch.level);
-    if (g.isInside(top, coarse)) markDilated(indicator_[0].data(), 2, coarse);
+    mark(0, grid::parentOf(ch.cell, top - ch.level));
   }
   const std::uint8_t* occ = grid.levelCells(0).data();
-  runPass(0, occ, nullptr, dz_sq_.data(), indicator_[0].data(), indicator_[1].data(), true);
-  runPass(1, nullptr, dz_sq_.data(), dzx_sq_.data(), indicator_[1].data(), indicator_[2].data(), true);
-  runPass(2, nullptr, dzx_sq_.data(), dist_sq_.data(), indicator_[2].data(), blocks_.data(), true);
+  mark_mask_ = true;
+  runPass(0, occ, nullptr, dz_sq_.data(), true, true);
+  runPass(1, nullptr, dz_sq_.data(), dzx_sq_.data(), true, true);
+  runPass(2, nullptr, dzx_sq_.data(), dist_sq_.data(), true, true);
+  mark_mask_ = false;
+  if (track_finite_) endUpdateFinite();
 
-  mask.coarse_offset = g.offset(top);
+  // The change mask in grid order, g = V - coarse_offset; blocks_ is left zero.
+  const Index3& o = g.offset(top);
   const Index3& d = g.dims();
+  mask.coarse_offset = o;
   mask.blocks.assign(g.cellsPerLevel(), 0);
-  std::size_t k = 0;
-  for (int x = 0; x < d.x(); ++x)
-    for (int y = 0; y < d.y(); ++y)
-      for (int z = 0; z < d.z(); ++z, ++k)
-        mask.blocks[k] = blocks_[g.wrapIndex(g.cellAtGrid(top, Index3(x, y, z)))];
+  const std::size_t yz = static_cast<std::size_t>(d.y()) * d.z();
+  for (const std::uint32_t w : block_list_) {
+    const int wx = static_cast<int>(w / yz), wy = static_cast<int>(w / d.z() % d.y()),
+              wz = static_cast<int>(w % d.z());
+    const std::size_t gx = (wx - o.x()) & (d.x() - 1), gy = (wy - o.y()) & (d.y() - 1),
+                      gz = (wz - o.z()) & (d.z() - 1);
+    mask.blocks[(gx * d.y() + gy) * d.z() + gz] = 1;
+    blocks_[w] = 0;
+  }
+  block_list_.clear();
   return mask;
 }
 
@@ -329,14 +347,19 @@ std::size_t MultiresEdt::allocatedBytes() const {
       (dist_sq_.capacity() + dz_sq_.capacity() + dzx_sq_.capacity() + slab_.capacity() + local_.capacity()) *
       sizeof(float);
   n += (env_pos_.capacity() + env_f_.capacity() + env_z_.capacity() + l1_fw_.capacity()) * sizeof(double);
-  n += env_v_.capacity() * sizeof(int) + lines_.capacity() * sizeof(Line) + changed_a_.capacity() +
-       marks_.capacity();
+  n += (env_ep_.capacity() + env_ef_.capacity() + env_eg_.capacity()) * sizeof(double) +
+       lines_.capacity() * sizeof(Line) + changed_a_.capacity() + marks_.capacity();
   for (const auto& ind : indicator_) n += ind.capacity();
-  n += blocks_.capacity() + dirty_.capacity();
+  for (const auto& col : columns_) n += col.capacity();
+  for (int pass = 0; pass < 2; ++pass)
+    n += finite_[pass].capacity() + finite_touched_[pass].capacity() * sizeof(std::uint32_t);
+  n += finite_a_.capacity();
+  n += blocks_.capacity() + block_list_.capacity() * sizeof(std::uint32_t);
   for (const auto& per_pass : templates_) {
     for (const LineTemplate& t : per_pass) {
-      n += t.level.capacity() + t.a_mem.capacity() * 4 + t.a_grid.capacity() * 4 + t.a_coarse.capacity() * 4 +
-           t.pos_m.capacity() * 8;
+      n += t.level.capacity() + t.a_mem.capacity() * 4 +
+           (t.coarse_begin.capacity() + t.reach_lo.capacity() + t.reach_hi.capacity()) * sizeof(int) +
+           t.a_grid.capacity() * 4 + t.a_coarse.capacity() * 4 + t.pos_m.capacity() * 8;
     }
   }
   return n;

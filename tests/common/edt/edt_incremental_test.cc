@@ -61,13 +61,15 @@ struct Config {
   Index3 dims;
   int levels;
   double truncation_m;
+  double p_occupied = 0.03;
+  bool small_scrolls_only = false;  // steps of -2..2 cells (the flight's case)
 };
 
-void runRandomSequence(const Config& cfg, std::uint64_t salt, int steps, int* mask_blocks,
-                       int* total_blocks) {
+void runRandomSequence(const Config& cfg, std::uint64_t salt, int steps, int* mask_blocks, int* total_blocks,
+                       long long* filled_blocks = nullptr) {
   auto rng = test::seededRng(salt);
   occupancy::OccupancyGrid grid = makeGrid(cfg.dims, cfg.levels, 0.15, Index3(-3, 6, 1));
-  testing::fillRandom(&grid, 0.03, 0.05, rng);
+  testing::fillRandom(&grid, cfg.p_occupied, 0.05, rng);
   EdtOptions opt;
   opt.truncation_m = cfg.truncation_m;
   MultiresEdt sut = makeEdt(grid, opt);
@@ -79,7 +81,7 @@ void runRandomSequence(const Config& cfg, std::uint64_t salt, int steps, int* ma
     // One to three occupancy updates and scrolls coalesced into one delta.
     const int parts = 1 + step % 3;
     for (int p = 0; p < parts; ++p) {
-      const int k = kind(rng);
+      const int k = cfg.small_scrolls_only ? kind(rng) % 4 : kind(rng);
       if (k < 6) {
         Index3 c0 = grid.geometry().centreCell();
         if (k < 4) {
@@ -96,6 +98,7 @@ void runRandomSequence(const Config& cfg, std::uint64_t salt, int steps, int* ma
     auto mask = sut.update(grid, delta);
     ASSERT_TRUE(mask.isOk()) << mask.status().message();
     ASSERT_FALSE(mask.value().full) << "step " << step;
+    if (filled_blocks) *filled_blocks += sut.lastStats().filled_blocks;
     MultiresEdt batch = makeEdt(grid, opt);
     ASSERT_TRUE(batch.computeBatch(grid).isOk());
     const grid::Geometry& g = grid.geometry();
@@ -132,6 +135,23 @@ TEST(EdtIncremental, EqualsBatchAfterRandomFlipsAndScrolls) {
     std::printf("L=%d T=%.1f: change masks flag %.1f %% of blocks\n", c.levels, c.truncation_m,
                 total ? 100.0 * mask_blocks / total : 0.0);
   }
+}
+
+// Sparse maps and small scrolls: most rescans near the moved window faces see only T^2 inputs and are
+// written without a scan (UpdateStats::filled_blocks); the result must still equal the batch.
+TEST(EdtIncremental, SparseMapsWithSmallScrollsEqualBatch) {
+  const Config configs[] = {{Index3(32, 32, 16), 3, 1.0, 0.002, true},
+                            {Index3(32, 32, 16), 2, 1.0, 0.002, true},
+                            {Index3(16, 16, 16), 3, 0.5, 0.005, true},
+                            {Index3(32, 32, 16), 3, 1.0, 0.002, false}};
+  std::uint64_t salt = 400;
+  long long filled = 0;
+  for (const Config& c : configs) {
+    int mask_blocks = 0, total = 0;
+    runRandomSequence(c, salt++, 40, &mask_blocks, &total, &filled);
+    if (HasFailure()) return;
+  }
+  EXPECT_GT(filled, 0);
 }
 
 TEST(EdtIncremental, FlipsOnlyTouchFewBlocks) {

@@ -55,10 +55,12 @@ struct DistanceState {
 enum class EwokVariant : std::uint8_t { kFaithful, kCorrect };
 
 struct UpdateStats {
-  long long lines = 0;              // line segments scanned, all passes
-  long long vertices = 0;           // line vertices gathered, all passes
-  bool batch = false;               // the update fell back to (or was) a full recompute
-  std::array<double, 3> pass_ms{};  // wall time of the z, x and y passes
+  long long lines = 0;                       // line segments scanned, all passes
+  long long vertices = 0;                    // line vertices gathered, all passes
+  std::array<long long, 3> pass_vertices{};  // the same per pass (z, x, y)
+  long long filled_blocks = 0;               // incremental: group blocks set to T^2 without a scan
+  bool batch = false;                        // the update fell back to (or was) a full recompute
+  std::array<double, 3> pass_ms{};           // wall time of the z, x and y passes
 };
 
 class MultiresEdt {
@@ -124,6 +126,10 @@ class MultiresEdt {
     // for a virtual line (a covered cross-section) also farther than T from the finer window.
     int own_lo = 0, own_hi = 0;
     int virt_lo[2] = {0, 0}, virt_hi[2] = {0, 0};
+    // coarse_begin[c]: the first vertex whose coarsest cell is c or later (c from the outer window's low
+    // edge, 0..d); [reach_lo[i], reach_hi[i]): the vertices within T of vertex i.
+    std::vector<int> coarse_begin;
+    std::vector<int> reach_lo, reach_hi;
   };
   struct Line {
     int level = 0;
@@ -133,29 +139,35 @@ class MultiresEdt {
     std::array<std::uint32_t, grid::kMaxLevels> cross_slab{};   // slab row start per level >= level
     std::array<std::uint32_t, grid::kMaxLevels> cross_local{};  // row start in local_ (batch x, y passes)
   };
-  // Which pass: 0 = z (L1 on occupancy), 1 = x, 2 = y (lower envelopes).
-  struct PassAxes {
-    int a, b, c;
-  };
-
   MultiresEdt(const grid::Geometry& geometry, const EdtOptions& options);
 
   void adoptGeometry(const grid::LevelOffsets& offsets);
   void buildTemplates();
   void buildObstacleTable(const occupancy::OccupancyParams& params);
   int collectLines(int pass, int gb, int gc);
-  // Runs one pass over all groups (indicator == nullptr) or over the marked coarse intervals.
-  // Changed outputs mark next (pass + 1's indicator, dilated along its axis) or the change mask.
-  void runPass(int pass, const std::uint8_t* occupancy, const float* in, float* out,
-               const std::uint8_t* indicator, std::uint8_t* next, bool compare);
+  // Runs one pass over all groups (sparse == false) or over the coarse intervals marked in
+  // indicator_[pass], which it consumes (leaves zero). Changed outputs mark pass + 1 (the change mask
+  // after the last pass, when mark_mask_).
+  void runPass(int pass, const std::uint8_t* occupancy, const float* in, float* out, bool sparse,
+               bool compare);
   // Marks the coarsest cells holding an obstacle cell of any level in indicator_[0], dilated along z.
   void markObstacleBlocks(const std::uint8_t* occupancy);
-  void processInterval(int pass, int num_lines, int gb, int gc, int a0, int a1, const std::uint8_t* occupancy,
-                       const float* in, float* out, std::uint8_t* next, bool compare, bool local);
+  // Scans the lines of group (gb, gc) for the outputs in coarse cells [a0, a1] along the scan axis,
+  // reading inputs within T of them, only in coarse cells [inputs[0], inputs[1]] (the others are known
+  // to be T^2). fill: every input is T^2; the outputs are set to T^2 without a scan.
+  void processInterval(int pass, int num_lines, int gb, int gc, int a0, int a1, std::array<int, 2> inputs,
+                       const std::uint8_t* occupancy, const float* in, float* out, bool compare, bool local,
+                       bool fill);
   // Batch x and y passes: copies the cells of coarse cross row gb between a grid and local_, where the
   // scan axis is contiguous (level-major, then cross b, cross c, scan axis).
   void copyRow(int pass, int gb, const float* from, float* to, bool to_local);
-  void markDilated(std::uint8_t* grid, int axis, const Index3& coarse);
+  // Marks coarsest cell `coarse` (world coordinates; ignored outside the window) for pass 0-2, or in
+  // the change mask (pass 3).
+  void mark(int pass, const Index3& coarse);
+  // finite_ bookkeeping: a written block's flag; the end of an update; a full rebuild (dense batch).
+  void setFinite(int pass, std::size_t w, bool finite);
+  void endUpdateFinite();
+  void rebuildFinite();
   void markDirtyFromScroll(const ScrollStep& step);
   float cornerValue(int level, const Index3& cell) const;
 
@@ -175,22 +187,36 @@ class MultiresEdt {
   std::vector<float> dzx_sq_;   // after the x pass (incremental)
 
   std::array<std::array<LineTemplate, grid::kMaxLevels>, 3> templates_;
-  std::vector<Line> lines_;   // lines of the current group, Morton order
+  std::vector<Line> lines_;   // lines of the current group, Morton order (sized for the largest group)
   std::vector<float> slab_;   // merge buffer of the current group
   std::vector<float> local_;  // one coarse cross row of the grid, scan axis contiguous (batch)
   std::array<std::array<std::uint32_t, grid::kMaxLevels>, 3> local_offset_{};  // per pass, per level
   std::vector<double> env_pos_;                                                // envelope scratch
   std::vector<double> env_f_;
   std::vector<double> env_z_;
-  std::vector<int> env_v_;
+  std::vector<double> env_ep_;
+  std::vector<double> env_ef_;
+  std::vector<double> env_eg_;
   std::vector<double> l1_fw_;            // L1 scratch
   std::vector<std::uint8_t> changed_a_;  // coarse scan-axis cells that changed in the current group
   std::vector<std::uint8_t> marks_;      // dilated indicator column of the current group
   // Coarsest-level indicators (one byte per coarsest cell, wrapIndex order): which outputs of each
-  // pass to recompute; blocks_ collects the change mask.
+  // pass to recompute; columns_ flags the marked group columns of each pass (index wrapped
+  // (b, c): b * d_c + c) so that a pass visits only those. blocks_ and block_list_ collect the change mask.
   std::array<std::vector<std::uint8_t>, 3> indicator_;
+  std::array<std::vector<std::uint8_t>, 3> columns_;
   std::vector<std::uint8_t> blocks_;
-  std::vector<std::uint8_t> dirty_;
+  std::vector<std::uint32_t> block_list_;
+  bool mark_mask_ = false;
+  // Incremental: per block (wrapIndex order), whether the output of pass 0 (dz_sq_) or 1 (dzx_sq_) has a
+  // finite value (< T^2) in any cell of the block (bit 0), and whether it had one before the current
+  // update (bit 1, see setFinite). A pass whose inputs within T are T^2 in both can skip its scan.
+  // Only with several levels: with one, a block is one cell and checking the flags costs about as much
+  // as the scan they would save.
+  bool track_finite_ = false;
+  std::array<std::vector<std::uint8_t>, 2> finite_;
+  std::array<std::vector<std::uint32_t>, 2> finite_touched_;
+  std::vector<std::uint8_t> finite_a_;  // coarse scan-axis cells with a finite output in the current group
 };
 
 }  // namespace scrollgrid::edt

@@ -8,6 +8,7 @@ add_subdirectory(planning)
 add_subdirectory(flight)
 # The pipeline's transport (not part of scrollgrid_core: the core runs without it).
 add_subdirectory(transport)
+add_subdirectory(messages)
 
 # Everything of the core, for executables and tests.
 add_library(scrollgrid_core INTERFACE)

@@ -1,0 +1,85 @@
+#pragma once
+// Conversion between the core's types and the pipeline's messages (proto/scrollgrid/messages.proto), and
+// the validation of everything received: a decoder returns an error naming the first problem (sizes,
+// dimensions, ranges, NaN or infinite values, unknown names) and never a half-filled value. Bulk arrays are
+// inline here; the services move them through shared memory (BulkRef) when peers share a host.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "scrollgrid/base/status.h"
+#include "scrollgrid/edt/map_delta.h"
+#include "scrollgrid/edt/multires_edt.h"
+#include "scrollgrid/messages.pb.h"
+#include "scrollgrid/occupancy/camera.h"
+#include "scrollgrid/occupancy/occupancy_grid.h"
+#include "scrollgrid/sim/vehicle.h"
+
+namespace scrollgrid::messages {
+
+// --- header ---
+void fillHeader(msg::Header* h, std::int64_t stamp_ns, std::uint64_t seq, const std::string& frame_id,
+                const std::string& source);
+// A header is valid with a positive stamp, a sequence number from 1 and a known frame.
+Status validateHeader(const msg::Header& h);
+
+// --- geometry ---
+void toProto(const grid::GridConfig& c, msg::GridConfig* out);
+Result<grid::GridConfig> fromProto(const msg::GridConfig& c);
+void toProto(const Eigen::Isometry3d& pose, msg::Pose* out);
+Result<Eigen::Isometry3d> fromProto(const msg::Pose& pose);
+
+// --- disparity ---
+struct DisparityData {
+  std::vector<float> disparity_px;  // NaN invalid
+  occupancy::StereoCameraModel camera;
+  Eigen::Isometry3d world_T_camera = Eigen::Isometry3d::Identity();
+};
+void toProto(const occupancy::StereoCameraModel& c, msg::CameraModel* out);
+Result<occupancy::StereoCameraModel> fromProto(const msg::CameraModel& c);
+void toProto(const DisparityData& d, msg::Disparity* out);  // inline pixels
+// Pixels from the message (inline) or from `bulk` when the message names shared memory.
+Result<DisparityData> fromProto(const msg::Disparity& m, const std::vector<std::uint8_t>* bulk = nullptr);
+
+// --- odometry ---
+void toProto(const sim::Odometry& o, msg::Odometry* out);
+Result<sim::Odometry> fromProto(const msg::Odometry& m);
+
+// --- map deltas and keyframes ---
+void toProto(const edt::MapDelta& d, int num_levels, msg::MapDelta* out);
+// Checks the delta against the receiver's grid configuration.
+Result<edt::MapDelta> fromProto(const msg::MapDelta& m, const grid::GridConfig& expected);
+void toProto(const occupancy::GridState& s, msg::MapKeyframe* out);  // inline cells
+Result<occupancy::GridState> fromProto(const msg::MapKeyframe& m,
+                                       const std::vector<std::uint8_t>* bulk = nullptr);
+
+// --- distance field ---
+struct EdtFrame {
+  edt::DistanceState state;  // distances in metres, all cells
+  edt::ChangeMask mask;
+};
+void toProto(const EdtFrame& f, msg::EdtUpdate* out);  // inline distances
+Result<EdtFrame> fromProto(const msg::EdtUpdate& m, const std::vector<std::uint8_t>* bulk = nullptr);
+
+// --- trajectories ---
+struct TrajectoryUpdate {
+  std::string planner;
+  int order = 6;
+  double dt_s = 0.5;
+  bool reset = false;
+  double reset_start_time_s = 0.0;
+  std::vector<Eigen::Vector3d> committed_m;
+  std::string fallback = "none";
+  double planned_clearance_m = 0.0;
+};
+void toProto(const TrajectoryUpdate& t, msg::Trajectory* out);
+Result<TrajectoryUpdate> fromProto(const msg::Trajectory& m);
+
+// Nanoseconds <-> seconds on the pipeline's clock.
+inline std::int64_t toNs(double s) { return static_cast<std::int64_t>(s * 1e9 + (s >= 0 ? 0.5 : -0.5)); }
+inline double toS(std::int64_t ns) { return static_cast<double>(ns) * 1e-9; }
+
+}  // namespace scrollgrid::messages

@@ -64,6 +64,7 @@ endfunction()
 
 add_subdirectory(proto)
 add_subdirectory(common)
+add_subdirectory(services)
 add_subdirectory(tools)
 if(SCROLLGRID_BUILD_TESTS)
   enable_testing()

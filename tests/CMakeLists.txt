@@ -20,6 +20,15 @@ foreach(module ${TEST_MODULES})
   endif()
 endforeach()
 
+# The services' node classes driven without transport: tests/services/*_test.cc -> build/bin/test_services.
+file(GLOB SERVICE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/services/*_test.cc)
+if(SERVICE_TESTS)
+  add_executable(test_services ${SERVICE_TESTS})
+  target_link_libraries(test_services PRIVATE scrollgrid_service_nodes scrollgrid_test_support GTest::gtest_main
+                                              scrollgrid_options)
+  add_test(NAME services COMMAND test_services)
+endif()
+
 if(SCROLLGRID_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()

@@ -7,14 +7,19 @@
 namespace scrollgrid::planning {
 
 void CommittedTrajectory::commit(const TickReport& report, double now_s) {
-  if (report.committed_m.empty()) return;
-  if (!spline_ || report.reset) {
+  commit(report.window.order(), report.window.dtS(), report.reset, report.reset_start_time_s,
+         report.committed_m, now_s);
+}
+
+void CommittedTrajectory::commit(int order, double dt_s, bool reset, double reset_start_time_s,
+                                 const std::vector<Vector3>& points, double now_s) {
+  if (points.empty()) return;
+  if (!spline_ || reset) {
     closed_jerk_ += pieceJerk(now_s);
-    spline_ = UniformBspline(report.window.order(), report.window.dtS(), report.reset_start_time_s,
-                             report.committed_m);
+    spline_ = UniformBspline(order, dt_s, reset_start_time_s, points);
     return;
   }
-  for (const Vector3& p : report.committed_m) spline_->pushBack(p);
+  for (const Vector3& p : points) spline_->pushBack(p);
 }
 
 const UniformBspline& CommittedTrajectory::spline() const {

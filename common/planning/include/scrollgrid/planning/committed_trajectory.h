@@ -15,6 +15,10 @@ class CommittedTrajectory {
   bool empty() const { return !spline_.has_value() || spline_->numSegments() == 0; }
   // Appends the report's committed points (a new piece when it reset); now_s closes the old piece.
   void commit(const TickReport& report, double now_s);
+  // The same from its parts (a trajectory message): a reset starts a spline of that order and knot
+  // spacing at reset_start_time_s.
+  void commit(int order, double dt_s, bool reset, double reset_start_time_s,
+              const std::vector<Vector3>& points, double now_s);
   // The current piece (CHECKs !empty()).
   const UniformBspline& spline() const;
 

@@ -1,0 +1,75 @@
+#pragma once
+// The distance-transform service's logic: a mirror of the mapper's occupancy kept from map deltas and
+// keyframes, and the truncated incremental EDT run on it at the service's own rate, coalescing the deltas
+// received since the last run. A gap in the delta sequence (or a delta that does not fit the mirror)
+// stops applying deltas until a keyframe arrives; deltas after the keyframe's are buffered and replayed,
+// so the mirror's cell states equal the mapper's again and the distances equal a batch EDT of the
+// mapper's grid (tests/services/pipeline_test.cc).
+
+#include <cstdint>
+#include <deque>
+#include <optional>
+#include <string>
+
+#include "scrollgrid/edt/multires_edt.h"
+#include "scrollgrid/messages.pb.h"
+#include "scrollgrid/occupancy/occupancy_grid.h"
+
+namespace scrollgrid::services {
+
+struct EdtNodeConfig {
+  std::string map = "multires64x32L3@0.15";
+  double truncation_m = 1.0;
+  std::size_t max_buffered_deltas = 400;  // while waiting for a keyframe (20 s at 20 Hz)
+  Status validate() const;
+};
+
+struct EdtNodeStats {
+  std::uint64_t deltas = 0;      // applied to the mirror
+  std::uint64_t invalid = 0;     // rejected messages
+  std::uint64_t gaps = 0;        // sequence gaps noticed (deltas lost)
+  std::uint64_t duplicates = 0;  // deltas at or before the last applied one, ignored
+  std::uint64_t keyframes = 0;   // keyframes imported
+  std::uint64_t updates = 0;     // EDT runs
+  std::uint64_t batches = 0;     // of which full recomputes
+  std::string last_error;
+};
+
+class EdtNode {
+ public:
+  static Result<EdtNode> create(const EdtNodeConfig& config);
+
+  // A map delta. Errors (counted) for invalid messages; a gap is not an error, it makes needsKeyframe().
+  Status onDelta(const msg::MapDelta& message);
+  Status onKeyframe(const msg::MapKeyframe& message, const std::vector<std::uint8_t>* bulk = nullptr);
+  // True until the first keyframe and after a gap, until the next keyframe.
+  bool needsKeyframe() const { return !synced_; }
+  std::uint64_t lastDeltaSeq() const { return last_seq_; }
+
+  // Runs the EDT on the deltas applied since the last run; nullopt when out of sync or nothing changed.
+  std::optional<msg::EdtUpdate> update();
+
+  const occupancy::OccupancyGrid& mirror() const { return mirror_; }
+  const edt::MultiresEdt& edt() const { return edt_; }
+  const EdtNodeStats& stats() const { return stats_; }
+
+ private:
+  EdtNode(const EdtNodeConfig& config, occupancy::OccupancyGrid mirror, edt::MultiresEdt edt)
+      : config_(config), mirror_(std::move(mirror)), edt_(std::move(edt)) {}
+  // Applies a decoded delta to the mirror; an error means the mirror no longer matches the mapper.
+  Status apply(const edt::MapDelta& delta);
+  Status fail(const Status& s);
+
+  EdtNodeConfig config_;
+  occupancy::OccupancyGrid mirror_;
+  edt::MultiresEdt edt_;
+  EdtNodeStats stats_;
+  bool synced_ = false;
+  bool batch_next_ = true;  // the next run recomputes everything (first run, after a keyframe)
+  std::uint64_t last_seq_ = 0;
+  std::int64_t stamp_ns_ = 0;           // newest data the mirror reflects
+  edt::MapDelta pending_;               // applied to the mirror, not yet to the EDT
+  std::deque<msg::MapDelta> buffered_;  // received while waiting for a keyframe
+};
+
+}  // namespace scrollgrid::services

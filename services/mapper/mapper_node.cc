@@ -1,0 +1,76 @@
+#include "mapper_node.h"
+
+#include "scrollgrid/occupancy/grid_specs.h"
+
+namespace scrollgrid::services {
+
+Status MapperConfig::validate() const {
+  if (Result<occupancy::GridSpec> s = occupancy::parseGridSpec(map); !s) return s.status();
+  if (keyframe_every < 1 || keyframe_every > 100000)
+    return Status::invalid("mapper: keyframe_every must be in [1, 100000]");
+  return Status::ok();
+}
+
+Result<MapperNode> MapperNode::create(const MapperConfig& config) {
+  if (Status s = config.validate(); !s) return s;
+  Result<occupancy::OccupancyGrid> grid =
+      occupancy::OccupancyGrid::create(occupancy::parseGridSpec(config.map).value().options);
+  if (!grid) return grid.status();
+  return MapperNode(config, std::move(grid).value());
+}
+
+msg::MapKeyframe MapperNode::keyframe(std::int64_t stamp_ns) const {
+  msg::MapKeyframe k;
+  messages::fillHeader(k.mutable_header(), stamp_ns, stats_.keyframes + 1, "world", "mapper");
+  k.set_delta_seq(delta_seq_);
+  messages::toProto(grid_.exportState(), &k);
+  return k;
+}
+
+Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
+                                             const std::vector<std::uint8_t>* bulk) {
+  Result<messages::DisparityData> d = messages::fromProto(message, bulk);
+  const auto reject = [&](const Status& s) -> Result<MapperOutput> {
+    ++stats_.invalid;
+    stats_.last_error = s.message();
+    return s;
+  };
+  if (!d) return reject(d.status());
+  const std::uint64_t seq = message.header().seq();
+  if (last_image_seq_ != 0 && seq <= last_image_seq_) {
+    return reject(Status::invalid("mapper: image sequence " + std::to_string(seq) + " not after " +
+                                  std::to_string(last_image_seq_) + " (duplicate or reordered)"));
+  }
+  if (last_image_seq_ != 0) stats_.dropped += seq - last_image_seq_ - 1;
+  const occupancy::DisparityFrame frame{d.value().disparity_px, d.value().camera, d.value().world_T_camera};
+  if (Status s = frame.validate(); !s) return reject(s);
+  // The grid is centred on the camera (the body is 0.1 m behind it; the difference is below a cell).
+  Result<occupancy::ScrollReport> scrolled = grid_.scrollTo(d.value().world_T_camera.translation());
+  if (!scrolled) return reject(scrolled.status());
+  edt::MapDelta delta;
+  delta.addScroll(scrolled.value());
+  Result<occupancy::UpdateReport> updated = grid_.integrateDisparity(frame);
+  if (updated) {
+    delta.addUpdate(updated.value());
+  } else {  // the scroll happened: it still goes out, so consumers stay in step
+    ++stats_.invalid;
+    stats_.last_error = updated.status().message();
+  }
+  last_image_seq_ = seq;
+  ++stats_.images;
+  MapperOutput out;
+  ++delta_seq_;
+  messages::fillHeader(out.delta.mutable_header(), message.header().stamp_ns(), delta_seq_, "world",
+                       "mapper");
+  out.delta.set_delta_seq(delta_seq_);
+  messages::toProto(grid_.geometry().config(), out.delta.mutable_config());
+  messages::toProto(delta, grid_.geometry().numLevels(), &out.delta);
+  if (keyframe_requested_ || delta_seq_ % static_cast<std::uint64_t>(config_.keyframe_every) == 0) {
+    keyframe_requested_ = false;
+    out.keyframe = keyframe(message.header().stamp_ns());
+    ++stats_.keyframes;
+  }
+  return out;
+}
+
+}  // namespace scrollgrid::services

@@ -1,0 +1,66 @@
+#pragma once
+// The mapper: owns the scrolling occupancy grid. Per disparity image it scrolls to the camera's body
+// position, integrates the image and emits a map delta (the scroll and the flipped cells) with a
+// consecutive delta sequence number; every keyframe_every deltas, and when asked, it also emits a
+// keyframe (the whole grid) so a consumer that lost deltas can resynchronise. No transport here: the
+// service main moves the messages (services/mapper/main.cc), tests call the node directly.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "scrollgrid/messages.pb.h"
+#include "scrollgrid/messages/codec.h"
+#include "scrollgrid/occupancy/occupancy_grid.h"
+
+namespace scrollgrid::services {
+
+struct MapperConfig {
+  std::string map = "multires64x32L3@0.15";  // occupancy::parseGridSpec
+  int keyframe_every = 20;                   // deltas between periodic keyframes (1 s at 20 Hz)
+  Status validate() const;
+};
+
+struct MapperOutput {
+  msg::MapDelta delta;
+  std::optional<msg::MapKeyframe> keyframe;
+};
+
+struct MapperStats {
+  std::uint64_t images = 0;
+  std::uint64_t invalid = 0;  // rejected images (bad message or update error)
+  std::uint64_t dropped = 0;  // sequence gaps in the incoming images
+  std::uint64_t keyframes = 0;
+  std::string last_error;
+};
+
+class MapperNode {
+ public:
+  static Result<MapperNode> create(const MapperConfig& config);
+
+  // One disparity message; the body position is the camera's (the grid is centred on it). An invalid
+  // message is counted and returns its reason; the grid is then unchanged.
+  Result<MapperOutput> onDisparity(const msg::Disparity& message,
+                                   const std::vector<std::uint8_t>* bulk = nullptr);
+  // A keyframe request: the next output carries a keyframe.
+  void requestKeyframe() { keyframe_requested_ = true; }
+  // The current grid as a keyframe message.
+  msg::MapKeyframe keyframe(std::int64_t stamp_ns) const;
+
+  const occupancy::OccupancyGrid& grid() const { return grid_; }
+  const MapperStats& stats() const { return stats_; }
+  std::uint64_t lastDeltaSeq() const { return delta_seq_; }
+
+ private:
+  MapperNode(const MapperConfig& config, occupancy::OccupancyGrid grid)
+      : config_(config), grid_(std::move(grid)) {}
+
+  MapperConfig config_;
+  occupancy::OccupancyGrid grid_;
+  MapperStats stats_;
+  std::uint64_t delta_seq_ = 0;
+  std::uint64_t last_image_seq_ = 0;
+  bool keyframe_requested_ = true;  // the first output carries one
+};
+
+}  // namespace scrollgrid::services

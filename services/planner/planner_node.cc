@@ -1,0 +1,97 @@
+#include "planner_node.h"
+
+#include "scrollgrid/flight/flight.h"
+#include "scrollgrid/messages/codec.h"
+#include "scrollgrid/occupancy/grid_specs.h"
+
+namespace scrollgrid::services {
+
+Status PlannerNodeConfig::validate() const {
+  if (Result<occupancy::GridSpec> s = occupancy::parseGridSpec(map); !s) return s.status();
+  if (!(max_velocity_m_s > 0.0) || max_velocity_m_s > 20.0)
+    return Status::invalid("planner: max velocity in (0, 20] m/s");
+  return Status::ok();
+}
+
+Result<PlannerNode> PlannerNode::create(const PlannerNodeConfig& config) {
+  if (Status s = config.validate(); !s) return s;
+  Result<std::unique_ptr<planning::Planner>> p =
+      flight::makePlanner(config.planner, config.max_velocity_m_s, config.deterministic);
+  if (!p) return p.status();
+  edt::EdtOptions opt;
+  opt.incremental = false;
+  Result<edt::MultiresEdt> field =
+      edt::MultiresEdt::create(occupancy::parseGridSpec(config.map).value().options.grid, opt);
+  if (!field) return field.status();
+  return PlannerNode(config, std::move(p).value(),
+                     std::make_unique<edt::MultiresEdt>(std::move(field).value()));
+}
+
+Status PlannerNode::fail(const Status& s) {
+  ++stats_.invalid;
+  stats_.last_error = s.message();
+  return s;
+}
+
+Status PlannerNode::onEdtUpdate(const msg::EdtUpdate& message, const std::vector<std::uint8_t>* bulk) {
+  Result<messages::EdtFrame> f = messages::fromProto(message, bulk);
+  if (!f) return fail(f.status());
+  if (f.value().state.truncation_m != field_->truncationM()) {
+    return fail(Status::invalid("planner: the field's truncation differs from ours"));
+  }
+  if (Status s = field_->importState(f.value().state); !s) return fail(s);
+  view_.setStampS(messages::toS(message.header().stamp_ns()));
+  ++stats_.fields;
+  return Status::ok();
+}
+
+Status PlannerNode::onOdometry(const msg::Odometry& message) {
+  Result<sim::Odometry> o = messages::fromProto(message);
+  if (!o) return fail(o.status());
+  if (odometry_ && message.header().stamp_ns() < odometry_->header().stamp_ns()) {
+    return fail(Status::invalid("planner: odometry older than the last one"));
+  }
+  odometry_ = message;
+  ++stats_.odometry;
+  return Status::ok();
+}
+
+Status PlannerNode::onGoal(const msg::Goal& message) {
+  if (Status s = messages::validateHeader(message.header()); !s) return fail(s);
+  const auto v = [](const msg::Vector3& p) { return Eigen::Vector3d(p.x(), p.y(), p.z()); };
+  Result<planning::LineReference> r = planning::LineReference::create(
+      v(message.start_m()), v(message.goal_m()), message.speed_m_s(), messages::toS(message.start_time_ns()));
+  if (!r) return fail(r.status());
+  reference_ = r.value();
+  return Status::ok();
+}
+
+std::optional<msg::Trajectory> PlannerNode::tick() {
+  if (!odometry_ || !reference_) return std::nullopt;
+  const sim::Odometry o = messages::fromProto(*odometry_).value();
+  const planning::VehicleState state{o.time_s, o.position_m, o.velocity_m_s};
+  Result<planning::TickReport> r = planner_->tick(state, view_, *reference_);
+  if (!r) {
+    (void)fail(r.status());
+    return std::nullopt;
+  }
+  const planning::TickReport& rep = r.value();
+  ++stats_.ticks;
+  stats_.fallbacks += rep.braking() ? 1 : 0;
+  stats_.last_fallback = planning::fallbackReasonName(rep.fallback);
+  messages::TrajectoryUpdate t;
+  t.planner = std::string(planner_->name());
+  t.order = rep.window.order();
+  t.dt_s = rep.window.dtS();
+  t.reset = rep.reset;
+  t.reset_start_time_s = rep.reset_start_time_s;
+  t.committed_m = rep.committed_m;
+  t.fallback = stats_.last_fallback;
+  t.planned_clearance_m = rep.planned_min_clearance_m;
+  msg::Trajectory out;
+  messages::fillHeader(out.mutable_header(), odometry_->header().stamp_ns(), ++seq_, "world", "planner");
+  messages::toProto(t, &out);
+  return out;
+}
+
+}  // namespace scrollgrid::services

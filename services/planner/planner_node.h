@@ -1,0 +1,63 @@
+#pragma once
+// The planner service's logic: the latest distance field (a copy of the EDT service's distances), the
+// latest odometry and the goal; a replanning tick makes the committed control points of a trajectory
+// message. Any planning::Planner works behind it (ewok, guided; a user's own through the same topics).
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "scrollgrid/edt/multires_edt.h"
+#include "scrollgrid/flight/edt_field.h"
+#include "scrollgrid/messages.pb.h"
+#include "scrollgrid/planning/planner.h"
+#include "scrollgrid/planning/reference.h"
+
+namespace scrollgrid::services {
+
+struct PlannerNodeConfig {
+  std::string planner = "ewok";  // flight::makePlanner
+  std::string map = "multires64x32L3@0.15";
+  double max_velocity_m_s = 2.0;
+  bool deterministic = false;  // the guided planner's wall-clock budget binds in a live pipeline
+  Status validate() const;
+};
+
+struct PlannerNodeStats {
+  std::uint64_t fields = 0, odometry = 0, ticks = 0, fallbacks = 0, invalid = 0;
+  std::string last_fallback = "none";
+  std::string last_error;
+};
+
+class PlannerNode {
+ public:
+  static Result<PlannerNode> create(const PlannerNodeConfig& config);
+
+  Status onEdtUpdate(const msg::EdtUpdate& message, const std::vector<std::uint8_t>* bulk = nullptr);
+  Status onOdometry(const msg::Odometry& message);
+  Status onGoal(const msg::Goal& message);
+  // A replanning tick at the odometry's time; nullopt before odometry and a goal have arrived (a
+  // missing or stale field is the planner's business: it brakes).
+  std::optional<msg::Trajectory> tick();
+
+  const PlannerNodeStats& stats() const { return stats_; }
+  const planning::Planner& planner() const { return *planner_; }
+
+ private:
+  PlannerNode(const PlannerNodeConfig& config, std::unique_ptr<planning::Planner> planner,
+              std::unique_ptr<edt::MultiresEdt> field)
+      : config_(config), planner_(std::move(planner)), field_(std::move(field)), view_(*field_) {}
+  Status fail(const Status& s);
+
+  PlannerNodeConfig config_;
+  std::unique_ptr<planning::Planner> planner_;
+  std::unique_ptr<edt::MultiresEdt> field_;  // distances only (importState); stable for view_
+  flight::EdtField view_;
+  std::optional<msg::Odometry> odometry_;
+  std::optional<planning::LineReference> reference_;
+  std::uint64_t seq_ = 0;
+  PlannerNodeStats stats_;
+};
+
+}  // namespace scrollgrid::services

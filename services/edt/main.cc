@@ -1,0 +1,117 @@
+// scrollgrid_edt: map deltas and keyframes in, EDT updates (distances and change masks) out, at its own
+// rate (edt_node.h).
+
+#include <chrono>
+
+#include "edt_node.h"
+#include "runtime/runtime.h"
+#include "scrollgrid/messages/codec.h"
+
+using namespace scrollgrid;
+using namespace scrollgrid::services;
+
+int main(int argc, char** argv) {
+  CLI::App app{"ScrollGrid EDT: the truncated incremental multiresolution distance transform"};
+  CommonOptions common;
+  addCommonOptions(app, &common);
+  EdtNodeConfig config;
+  double rate_hz = 10.0;
+  app.add_option("--map", config.map, "Map spec (key[@cell_m])");
+  app.add_option("--rate", rate_hz, "EDT runs per second")->check(CLI::Range(0.1, 100.0));
+  CLI11_PARSE(app, argc, argv);
+  setupLogging("edt", common.log_level);
+  Result<YAML::Node> yaml = loadYaml(common.config_path);
+  if (!yaml) return spdlog::error("{}", yaml.status().message()), 2;
+  const YAML::Node section = yaml.value()["edt"];
+  for (Status s : {app.count("--map") ? Status::ok() : readKey(section, "map", &config.map),
+                   app.count("--rate") ? Status::ok() : readKey(section, "rate_hz", &rate_hz),
+                   readKey(section, "truncation_m", &config.truncation_m)}) {
+    if (!s) return spdlog::error("{}", s.message()), 2;
+  }
+  Result<EdtNode> node = EdtNode::create(config);
+  if (!node) return spdlog::error("{}", node.status().message()), 2;
+  Result<std::unique_ptr<Bus>> bus = Bus::create("edt", common);
+  if (!bus) return spdlog::error("{}", bus.status().message()), 1;
+  Bus& b = *bus.value();
+  auto deltas =
+      transport::Reader::create(b.participant(), topics::kMapDelta, transport::Qos::kReliable).value();
+  auto keyframes =
+      transport::Reader::create(b.participant(), topics::kMapKeyframe, transport::Qos::kReliable).value();
+  auto updates =
+      transport::Writer::create(b.participant(), topics::kEdtUpdate, transport::Qos::kReliable).value();
+  auto requests =
+      transport::Writer::create(b.participant(), topics::kKeyframeRequest, transport::Qos::kReliable).value();
+  installSignalHandlers();
+  spdlog::info("edt up: map {}, {} Hz, T = {} m, domain {}", config.map, rate_hz, config.truncation_m,
+               common.domain);
+
+  Health health;
+  std::uint64_t delta_msg_seq = 0, keyframe_msg_seq = 0, request_seq = 0;
+  const auto started = std::chrono::steady_clock::now();
+  auto last_health = started, last_request = started - std::chrono::seconds(10);
+  std::vector<std::uint8_t> bulk;
+  double edt_ms_sum = 0.0;
+  int edt_runs = 0;
+  runEvery(std::chrono::milliseconds(static_cast<int>(1000.0 / rate_hz)), [&] {
+    for (const msg::MapKeyframe& k : takeMessages<msg::MapKeyframe>(keyframes, &health, &keyframe_msg_seq)) {
+      if (!node.value().needsKeyframe()) continue;
+      const std::vector<std::uint8_t>* payload = nullptr;
+      if (k.has_bulk()) {
+        if (Status s = b.getBulk(k.bulk(), &bulk); !s) {
+          spdlog::warn("dropped a keyframe: {}", s.message());
+          ++health.invalid;
+          continue;
+        }
+        payload = &bulk;
+      }
+      if (Status s = node.value().onKeyframe(k, payload); !s) {
+        spdlog::warn("dropped a keyframe: {}", s.message());
+      } else {
+        spdlog::info("resynchronised from keyframe after delta {}", k.delta_seq());
+      }
+    }
+    for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(deltas, &health, &delta_msg_seq)) {
+      const bool was_synced = !node.value().needsKeyframe();
+      if (Status s = node.value().onDelta(d); !s) spdlog::warn("dropped a map delta: {}", s.message());
+      if (was_synced && node.value().needsKeyframe())
+        spdlog::warn("map delta gap before {}: waiting for a keyframe", d.delta_seq());
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (node.value().needsKeyframe() && now - last_request >= std::chrono::milliseconds(500)) {
+      last_request = now;
+      msg::KeyframeRequest r;
+      messages::fillHeader(r.mutable_header(), transport::nowNs(), ++request_seq, "world", "edt");
+      r.set_last_delta_seq(node.value().lastDeltaSeq());
+      r.set_reason(node.value().stats().gaps > 0 ? "delta gap" : "start");
+      (void)b.publish(requests, r);
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    if (std::optional<msg::EdtUpdate> u = node.value().update()) {
+      edt_ms_sum += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      ++edt_runs;
+      std::string bytes(reinterpret_cast<const char*>(u->distances_m().data()),
+                        u->distances_m_size() * sizeof(float));
+      Result<bool> moved =
+          b.putBulk(topics::kEdtUpdate, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()},
+                    bytes.size(), u->mutable_bulk());
+      if (moved && moved.value()) u->clear_distances_m();
+      (void)b.publish(updates, *u);
+    }
+    if (now - last_health >= std::chrono::seconds(1)) {
+      last_health = now;
+      const EdtNodeStats& s = node.value().stats();
+      health.stats = {{"deltas", static_cast<double>(s.deltas)},
+                      {"gaps", static_cast<double>(s.gaps)},
+                      {"keyframes", static_cast<double>(s.keyframes)},
+                      {"updates", static_cast<double>(s.updates)},
+                      {"edt_ms_mean", edt_runs ? edt_ms_sum / edt_runs : 0.0},
+                      {"synced", node.value().needsKeyframe() ? 0.0 : 1.0}};
+      health.invalid = s.invalid;
+      if (!s.last_error.empty()) health.last_error = s.last_error;
+      b.publishHealth(health, std::chrono::duration<double>(now - started).count());
+    }
+  });
+  spdlog::info("edt stopping: {} updates, {} gaps, {} keyframes", node.value().stats().updates,
+               node.value().stats().gaps, node.value().stats().keyframes);
+  return 0;
+}

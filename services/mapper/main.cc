@@ -1,0 +1,98 @@
+// scrollgrid_mapper: disparity images in, map deltas and keyframes out (mapper_node.h).
+
+#include <chrono>
+
+#include "mapper_node.h"
+#include "runtime/runtime.h"
+#include "scrollgrid/messages/codec.h"
+
+using namespace scrollgrid;
+using namespace scrollgrid::services;
+
+int main(int argc, char** argv) {
+  CLI::App app{"ScrollGrid mapper: the scrolling multiresolution occupancy grid"};
+  CommonOptions common;
+  addCommonOptions(app, &common);
+  MapperConfig config;
+  app.add_option("--map", config.map, "Map spec (key[@cell_m])");
+  CLI11_PARSE(app, argc, argv);
+  setupLogging("mapper", common.log_level);
+  Result<YAML::Node> yaml = loadYaml(common.config_path);
+  if (!yaml) return spdlog::error("{}", yaml.status().message()), 2;
+  const YAML::Node section = yaml.value()["mapper"];
+  // The file fills what the command line did not give.
+  for (Status s : {app.count("--map") ? Status::ok() : readKey(section, "map", &config.map),
+                   readKey(section, "keyframe_every", &config.keyframe_every)}) {
+    if (!s) return spdlog::error("{}", s.message()), 2;
+  }
+  Result<MapperNode> node = MapperNode::create(config);
+  if (!node) return spdlog::error("{}", node.status().message()), 2;
+  Result<std::unique_ptr<Bus>> bus = Bus::create("mapper", common);
+  if (!bus) return spdlog::error("{}", bus.status().message()), 1;
+  Bus& b = *bus.value();
+  auto disparity =
+      transport::Reader::create(b.participant(), topics::kDisparity, transport::Qos::kSensor).value();
+  auto requests =
+      transport::Reader::create(b.participant(), topics::kKeyframeRequest, transport::Qos::kReliable).value();
+  auto deltas =
+      transport::Writer::create(b.participant(), topics::kMapDelta, transport::Qos::kReliable).value();
+  auto keyframes =
+      transport::Writer::create(b.participant(), topics::kMapKeyframe, transport::Qos::kReliable).value();
+  installSignalHandlers();
+  spdlog::info("mapper up: map {}, domain {}, shared memory {}", config.map, common.domain,
+               common.shared_memory);
+
+  Health health;
+  std::uint64_t last_seq = 0, last_request_seq = 0;
+  const auto started = std::chrono::steady_clock::now();
+  auto last_health = started;
+  std::vector<std::uint8_t> bulk;
+  while (!stopRequested()) {
+    disparity.wait(50);
+    for (const msg::KeyframeRequest& r :
+         takeMessages<msg::KeyframeRequest>(requests, &health, &last_request_seq)) {
+      spdlog::info("keyframe requested by {} (after delta {}): {}", r.header().source(), r.last_delta_seq(),
+                   r.reason());
+      node.value().requestKeyframe();
+    }
+    for (const msg::Disparity& d : takeMessages<msg::Disparity>(disparity, &health, &last_seq)) {
+      if (d.has_bulk()) {
+        if (Status s = b.getBulk(d.bulk(), &bulk); !s) {
+          ++health.invalid;
+          health.last_error = s.message();
+          spdlog::warn("dropped a disparity image: {}", s.message());
+          continue;
+        }
+      }
+      Result<MapperOutput> out = node.value().onDisparity(d, d.has_bulk() ? &bulk : nullptr);
+      if (!out) {
+        ++health.invalid;
+        health.last_error = out.status().message();
+        spdlog::warn("dropped a disparity image: {}", out.status().message());
+        continue;
+      }
+      (void)b.publish(deltas, out.value().delta);
+      if (out.value().keyframe) {
+        msg::MapKeyframe& k = *out.value().keyframe;
+        const std::string& cells = k.cells();
+        Result<bool> moved = b.putBulk(topics::kMapKeyframe,
+                                       {reinterpret_cast<const std::uint8_t*>(cells.data()), cells.size()},
+                                       cells.size(), k.mutable_bulk());
+        if (moved && moved.value()) k.clear_cells();
+        (void)b.publish(keyframes, k);
+      }
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_health >= std::chrono::seconds(1)) {
+      last_health = now;
+      const MapperStats& s = node.value().stats();
+      health.stats = {{"images", static_cast<double>(s.images)},
+                      {"keyframes", static_cast<double>(s.keyframes)},
+                      {"delta_seq", static_cast<double>(node.value().lastDeltaSeq())}};
+      if (!s.last_error.empty()) health.last_error = s.last_error;
+      b.publishHealth(health, std::chrono::duration<double>(now - started).count());
+    }
+  }
+  spdlog::info("mapper stopping: {} images, {} invalid", node.value().stats().images, health.invalid);
+  return 0;
+}

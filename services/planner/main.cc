@@ -1,0 +1,105 @@
+// scrollgrid_planner: EDT updates, odometry and the goal in, trajectories out at the replanning rate
+// (planner_node.h). Any planner of flight::makePlanner; a user's own process can replace this one on the
+// same topics (docs/MESSAGES.md).
+
+#include <chrono>
+
+#include "planner_node.h"
+#include "runtime/runtime.h"
+#include "scrollgrid/messages/codec.h"
+
+using namespace scrollgrid;
+using namespace scrollgrid::services;
+
+int main(int argc, char** argv) {
+  CLI::App app{"ScrollGrid planner: receding-horizon B-spline trajectory optimisation"};
+  CommonOptions common;
+  addCommonOptions(app, &common);
+  PlannerNodeConfig config;
+  double rate_hz = 2.0;
+  app.add_option("--planner", config.planner, "ewok | guided");
+  app.add_option("--map", config.map, "Map spec of the EDT service (key[@cell_m])");
+  app.add_option("--rate", rate_hz, "Replanning ticks per second")->check(CLI::Range(0.1, 50.0));
+  CLI11_PARSE(app, argc, argv);
+  setupLogging("planner", common.log_level);
+  Result<YAML::Node> yaml = loadYaml(common.config_path);
+  if (!yaml) return spdlog::error("{}", yaml.status().message()), 2;
+  const YAML::Node section = yaml.value()["planner"];
+  for (Status s : {app.count("--planner") ? Status::ok() : readKey(section, "planner", &config.planner),
+                   app.count("--map") ? Status::ok() : readKey(section, "map", &config.map),
+                   app.count("--rate") ? Status::ok() : readKey(section, "rate_hz", &rate_hz)}) {
+    if (!s) return spdlog::error("{}", s.message()), 2;
+  }
+  Result<PlannerNode> node = PlannerNode::create(config);
+  if (!node) return spdlog::error("{}", node.status().message()), 2;
+  Result<std::unique_ptr<Bus>> bus = Bus::create("planner", common);
+  if (!bus) return spdlog::error("{}", bus.status().message()), 1;
+  Bus& b = *bus.value();
+  auto fields =
+      transport::Reader::create(b.participant(), topics::kEdtUpdate, transport::Qos::kReliable).value();
+  auto odometry =
+      transport::Reader::create(b.participant(), topics::kOdometry, transport::Qos::kSensor).value();
+  auto goals = transport::Reader::create(b.participant(), topics::kGoal, transport::Qos::kLatched).value();
+  auto trajectories =
+      transport::Writer::create(b.participant(), topics::kTrajectory, transport::Qos::kReliable).value();
+  installSignalHandlers();
+  spdlog::info("planner up: {} at {} Hz, map {}, domain {}", config.planner, rate_hz, config.map,
+               common.domain);
+
+  Health health;
+  std::uint64_t field_seq = 0, odom_seq = 0, goal_seq = 0;
+  const auto started = std::chrono::steady_clock::now();
+  auto last_health = started, last_tick = started - std::chrono::seconds(10);
+  std::vector<std::uint8_t> bulk;
+  double plan_ms_sum = 0.0;
+  int ticks = 0;
+  const auto period = std::chrono::duration<double>(1.0 / rate_hz);
+  while (!stopRequested()) {
+    odometry.wait(10);
+    for (const msg::Goal& g : takeMessages<msg::Goal>(goals, &health, &goal_seq)) {
+      if (Status s = node.value().onGoal(g); !s) spdlog::warn("dropped a goal: {}", s.message());
+    }
+    for (const msg::Odometry& o : takeMessages<msg::Odometry>(odometry, &health, &odom_seq)) {
+      if (Status s = node.value().onOdometry(o); !s) spdlog::warn("dropped odometry: {}", s.message());
+    }
+    for (const msg::EdtUpdate& u : takeMessages<msg::EdtUpdate>(fields, &health, &field_seq)) {
+      const std::vector<std::uint8_t>* payload = nullptr;
+      if (u.has_bulk()) {
+        if (Status s = b.getBulk(u.bulk(), &bulk); !s) {
+          ++health.invalid;
+          health.last_error = s.message();
+          spdlog::warn("dropped an EDT update: {}", s.message());
+          continue;
+        }
+        payload = &bulk;
+      }
+      if (Status s = node.value().onEdtUpdate(u, payload); !s)
+        spdlog::warn("dropped an EDT update: {}", s.message());
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_tick >= period) {
+      last_tick = now;
+      const auto t0 = std::chrono::steady_clock::now();
+      if (std::optional<msg::Trajectory> t = node.value().tick()) {
+        plan_ms_sum +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        ++ticks;
+        (void)b.publish(trajectories, *t);
+        if (t->fallback() != "none") spdlog::info("tick {}: braking ({})", ticks, t->fallback());
+      }
+    }
+    if (now - last_health >= std::chrono::seconds(1)) {
+      last_health = now;
+      const PlannerNodeStats& s = node.value().stats();
+      health.stats = {{"ticks", static_cast<double>(s.ticks)},
+                      {"fallbacks", static_cast<double>(s.fallbacks)},
+                      {"fields", static_cast<double>(s.fields)},
+                      {"plan_ms_mean", ticks ? plan_ms_sum / ticks : 0.0}};
+      health.invalid = s.invalid;
+      b.publishHealth(health, std::chrono::duration<double>(now - started).count());
+    }
+  }
+  spdlog::info("planner stopping: {} ticks, {} fallbacks", node.value().stats().ticks,
+               node.value().stats().fallbacks);
+  return 0;
+}

@@ -1,0 +1,130 @@
+#include "runtime.h"
+
+#include <csignal>
+#include <cstdlib>
+#include <thread>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+
+#include "scrollgrid/messages/codec.h"
+
+namespace scrollgrid::services {
+namespace {
+
+std::atomic<bool> g_stop{false};
+
+void onSignal(int) { g_stop = true; }
+
+}  // namespace
+
+const std::atomic<bool>& stopRequested() { return g_stop; }
+
+void installSignalHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = onSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+void addCommonOptions(CLI::App& app, CommonOptions* o) {
+  if (const char* d = std::getenv("SCROLLGRID_DOMAIN")) o->domain = std::atoi(d);
+  if (const char* s = std::getenv("SCROLLGRID_SHM")) o->shared_memory = std::string(s) != "0";
+  app.add_option("--config", o->config_path, "YAML configuration (deploy/config/*.yaml)");
+  app.add_option("--domain", o->domain, "DDS domain id (SCROLLGRID_DOMAIN)")->check(CLI::Range(0, 232));
+  app.add_flag("!--no-shm", o->shared_memory, "Bulk arrays inline over DDS, not through shared memory");
+  app.add_option("--log-level", o->log_level, "trace | debug | info | warn | error");
+}
+
+Result<YAML::Node> loadYaml(const std::string& path) {
+  if (path.empty()) return YAML::Node();
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    return Status::invalid("config " + path + ": " + e.what());
+  }
+}
+
+void setupLogging(const std::string& process, const std::string& level) {
+  auto logger = spdlog::stderr_color_mt(process);
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%Y-%m-%d %H:%M:%S.%e %n %^%l%$ %v");
+  spdlog::set_level(spdlog::level::from_str(level));
+}
+
+Result<std::unique_ptr<Bus>> Bus::create(const std::string& process, const CommonOptions& options) {
+  Result<transport::Participant> p = transport::Participant::create(options.domain);
+  if (!p) return p.status();
+  auto bus =
+      std::unique_ptr<Bus>(new Bus(process, std::move(p).value(), options.shared_memory, options.domain));
+  Result<transport::Writer> w =
+      transport::Writer::create(bus->participant_, topics::kHealth, transport::Qos::kReliable);
+  if (!w) return w.status();
+  bus->health_writer_.emplace(std::move(w).value());
+  return bus;
+}
+
+Status Bus::publish(transport::Writer& writer, const google::protobuf::Message& message) {
+  std::string bytes;
+  if (!message.SerializeToString(&bytes)) return Status::invalid("cannot serialize " + message.GetTypeName());
+  Result<std::uint64_t> seq =
+      writer.write({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()});
+  if (!seq) return seq.status();
+  return Status::ok();
+}
+
+Result<bool> Bus::putBulk(const std::string& topic, std::span<const std::uint8_t> bytes,
+                          std::uint64_t slot_bytes, msg::BulkRef* ref) {
+  if (!shared_memory_) return false;
+  auto it = rings_.find(topic);
+  if (it == rings_.end()) {
+    std::string name = "/scrollgrid." + std::to_string(domain_) + "." + topic;
+    for (char& c : name) {
+      if (c == '/' && &c != &name[0]) c = '.';
+    }
+    Result<transport::ShmRingWriter> w = transport::ShmRingWriter::create(name, 8, slot_bytes);
+    if (!w) return w.status();
+    it = rings_.emplace(topic, std::move(w).value()).first;
+  }
+  Result<transport::BulkDescriptor> d = it->second.write(bytes);
+  if (!d) return d.status();
+  ref->set_segment(d.value().segment);
+  ref->set_instance(d.value().instance);
+  ref->set_slot(d.value().slot);
+  ref->set_generation(d.value().generation);
+  ref->set_size_bytes(d.value().size_bytes);
+  ref->set_crc32c(d.value().crc32c);
+  return true;
+}
+
+Status Bus::getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out) {
+  transport::BulkDescriptor d{ref.segment(),    ref.instance(),   ref.slot(),
+                              ref.generation(), ref.size_bytes(), ref.crc32c()};
+  return readers_[ref.segment()].read(d, out);
+}
+
+void Bus::publishHealth(const Health& health, double uptime_s) {
+  msg::Health h;
+  messages::fillHeader(h.mutable_header(), transport::nowNs(), ++health_seq_, "world", process_);
+  h.set_process(process_);
+  h.set_uptime_s(uptime_s);
+  h.set_received(health.received);
+  h.set_dropped(health.dropped);
+  h.set_invalid(health.invalid);
+  for (const auto& [k, v] : health.stats) (*h.mutable_stats())[k] = v;
+  h.set_last_error(health.last_error);
+  if (health_writer_) (void)publish(*health_writer_, h);
+}
+
+void runEvery(std::chrono::milliseconds period, const std::function<void()>& body) {
+  auto next = std::chrono::steady_clock::now();
+  while (!g_stop) {
+    body();
+    next += period;
+    const auto now = std::chrono::steady_clock::now();
+    if (next < now) next = now;  // late: do not try to catch up
+    std::this_thread::sleep_until(next);
+  }
+}
+
+}  // namespace scrollgrid::services

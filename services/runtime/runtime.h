@@ -1,0 +1,138 @@
+#pragma once
+// What every service main shares: command line and YAML configuration, logging, SIGINT/SIGTERM, the DDS
+// participant, typed publishers and subscribers of protobuf messages with bulk arrays through shared
+// memory, and the health message. The logic stays in the node classes.
+
+#include <atomic>
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/spdlog.h>
+#include <yaml-cpp/yaml.h>
+
+#include "scrollgrid/base/status.h"
+#include "scrollgrid/messages.pb.h"
+#include "scrollgrid/transport/dds.h"
+#include "scrollgrid/transport/shm_ring.h"
+
+namespace scrollgrid::services {
+
+// Set by SIGINT / SIGTERM.
+const std::atomic<bool>& stopRequested();
+void installSignalHandlers();
+
+struct CommonOptions {
+  std::string config_path;    // YAML; keys of the service's section override defaults, CLI overrides YAML
+  int domain = 0;             // DDS domain (SCROLLGRID_DOMAIN)
+  bool shared_memory = true;  // bulk arrays through POSIX shared memory (SCROLLGRID_SHM=0 turns it off)
+  std::string log_level = "info";
+};
+
+// --config, --domain, --no-shm, --log-level; defaults from SCROLLGRID_DOMAIN and SCROLLGRID_SHM.
+void addCommonOptions(CLI::App& app, CommonOptions* options);
+
+// Loads the YAML file (empty path: an empty node). Errors name the file and the problem.
+Result<YAML::Node> loadYaml(const std::string& path);
+// node[key] as T when present, else fallback; an error when present but of the wrong type.
+template <class T>
+Status readKey(const YAML::Node& node, const std::string& key, T* out) {
+  if (!node || !node[key]) return Status::ok();
+  try {
+    *out = node[key].as<T>();
+  } catch (const YAML::Exception& e) {
+    return Status::invalid("config key '" + key + "': " + e.what());
+  }
+  return Status::ok();
+}
+
+void setupLogging(const std::string& process, const std::string& level);
+
+// Counters published in the health message and logged once per period.
+struct Health {
+  std::uint64_t received = 0, dropped = 0, invalid = 0;
+  std::map<std::string, double> stats;
+  std::string last_error;
+};
+
+class Bus {
+ public:
+  static Result<std::unique_ptr<Bus>> create(const std::string& process, const CommonOptions& options);
+
+  transport::Participant& participant() { return participant_; }
+  const std::string& process() const { return process_; }
+  bool sharedMemory() const { return shared_memory_; }
+  int domain() const { return domain_; }
+
+  // Publishes a serialized message.
+  Status publish(transport::Writer& writer, const google::protobuf::Message& message);
+  // Moves `bytes` through the topic's ring when shared memory is on (fills *ref), else leaves them for
+  // the caller to put inline (returns false).
+  Result<bool> putBulk(const std::string& topic, std::span<const std::uint8_t> bytes,
+                       std::uint64_t slot_bytes, msg::BulkRef* ref);
+  // Reads a BulkRef's payload.
+  Status getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out);
+
+  void publishHealth(const Health& health, double uptime_s);
+
+ private:
+  Bus(std::string process, transport::Participant participant, bool shm, int domain)
+      : process_(std::move(process)),
+        participant_(std::move(participant)),
+        shared_memory_(shm),
+        domain_(domain) {}
+
+  std::string process_;
+  transport::Participant participant_;
+  bool shared_memory_;
+  int domain_;
+  std::map<std::string, transport::ShmRingWriter> rings_;
+  std::map<std::string, transport::ShmRingReader> readers_;
+  std::optional<transport::Writer> health_writer_;
+  std::uint64_t health_seq_ = 0;
+};
+
+// Parses every sample of reader into M; invalid payloads and sequence gaps are counted in health.
+template <class M>
+std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint64_t* last_seq) {
+  std::vector<M> out;
+  for (transport::Received& r : reader.takeAll()) {
+    ++health->received;
+    if (*last_seq != 0 && r.seq > *last_seq + 1) health->dropped += r.seq - *last_seq - 1;
+    if (r.seq <= *last_seq) *last_seq = 0;  // the publisher restarted
+    *last_seq = r.seq;
+    M m;
+    if (!m.ParseFromArray(r.payload.data(), static_cast<int>(r.payload.size()))) {
+      ++health->invalid;
+      health->last_error = "unparseable " + m.GetTypeName() + " on " + reader.topic();
+      spdlog::warn("dropped an unparseable message on {}", reader.topic());
+      continue;
+    }
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
+// Runs body every period until stopRequested().
+void runEvery(std::chrono::milliseconds period, const std::function<void()>& body);
+
+// The topics of docs/MESSAGES.md.
+namespace topics {
+inline constexpr const char* kDisparity = "scrollgrid/disparity";
+inline constexpr const char* kOdometry = "scrollgrid/odometry";
+inline constexpr const char* kMapDelta = "scrollgrid/map_delta";
+inline constexpr const char* kMapKeyframe = "scrollgrid/map_keyframe";
+inline constexpr const char* kKeyframeRequest = "scrollgrid/keyframe_request";
+inline constexpr const char* kEdtUpdate = "scrollgrid/edt_update";
+inline constexpr const char* kTrajectory = "scrollgrid/trajectory";
+inline constexpr const char* kGoal = "scrollgrid/goal";
+inline constexpr const char* kHealth = "scrollgrid/health";
+}  // namespace topics
+
+}  // namespace scrollgrid::services

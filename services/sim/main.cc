@@ -1,0 +1,153 @@
+// scrollgrid_sim: the simulated world in real time: odometry and disparity images out at the camera
+// rate, trajectories in; the goal on a latched topic. The flight clock starts with the first trajectory
+// (the vehicle hovers at the start until then) and the process exits when the run monitor decides:
+// success, collision or timeout, written to --out as summary.json, path.csv and trees.csv.
+
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "runtime/runtime.h"
+#include "scrollgrid/messages/codec.h"
+#include "sim_node.h"
+
+using namespace scrollgrid;
+using namespace scrollgrid::services;
+
+namespace {
+
+void writeResults(const std::string& dir, const SimNode& node, const std::vector<Eigen::Vector3d>& path,
+                  double rate_hz, const Health& health) {
+  std::filesystem::create_directories(dir);
+  const sim::RunMetrics& m = node.metrics();
+  std::ofstream json(std::filesystem::path(dir) / "summary.json");
+  json << "{\"outcome\": \"" << sim::toString(m.outcome) << "\", \"time_s\": " << m.outcome_time_s
+       << ", \"path_length_m\": " << m.path_length_m
+       << ", \"min_tree_clearance_m\": " << m.min_tree_clearance_m
+       << ", \"mission_m\": " << node.mission().distanceM() << ", \"frames\": " << node.stats().frames
+       << ", \"trajectories\": " << node.stats().trajectories << ", \"invalid\": " << health.invalid
+       << ", \"altitude_m\": " << node.mission().start_m.z()
+       << ", \"map\": \"pipeline\", \"planner\": \"pipeline\""
+       << ", \"max_velocity_m_s\": 0}\n";
+  std::ofstream p(std::filesystem::path(dir) / "path.csv");
+  p << "time_s,x_m,y_m,z_m\n";
+  for (std::size_t k = 0; k < path.size(); ++k)
+    p << k / rate_hz << ',' << path[k].x() << ',' << path[k].y() << ',' << path[k].z() << '\n';
+  std::ofstream t(std::filesystem::path(dir) / "trees.csv");
+  t << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m\n";
+  for (const sim::Tree& tr : node.forest().trees()) {
+    t << tr.position_m.x() << ',' << tr.position_m.y() << ',' << tr.trunk_radius_m << ',' << tr.crown_base_m
+      << ',' << tr.crown_radius_m << ',' << tr.height_m << '\n';
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ScrollGrid simulator: forest, vehicle and stereo camera in real time"};
+  CommonOptions common;
+  addCommonOptions(app, &common);
+  SimNodeConfig config;
+  config.camera.mode = sim::DisparityMode::kNoisy;
+  std::string camera = "noisy", out = "results/pipeline";
+  double rate_hz = 20.0;
+  app.add_option("--seed", config.forest.seed, "Forest seed");
+  app.add_option("--density", config.forest.density_per_m2, "Trees per square metre")
+      ->check(CLI::Range(0.0, 1.0));
+  app.add_option("--side", config.forest.side_m, "Forest side, m")->check(CLI::Range(5.0, 500.0));
+  app.add_option("--velocity", config.max_velocity_m_s, "Maximum velocity, m/s")
+      ->check(CLI::Range(0.1, 20.0));
+  app.add_option("--camera", camera, "noisy | ideal | sgbm");
+  app.add_option("--rate", rate_hz, "Camera rate, Hz")->check(CLI::Range(1.0, 100.0));
+  app.add_option("--out", out, "Where the flight's summary goes");
+  CLI11_PARSE(app, argc, argv);
+  setupLogging("sim", common.log_level);
+  Result<YAML::Node> yaml = loadYaml(common.config_path);
+  if (!yaml) return spdlog::error("{}", yaml.status().message()), 2;
+  const YAML::Node section = yaml.value()["sim"];
+  for (Status s :
+       {app.count("--seed") ? Status::ok() : readKey(section, "seed", &config.forest.seed),
+        app.count("--density") ? Status::ok() : readKey(section, "density", &config.forest.density_per_m2),
+        app.count("--side") ? Status::ok() : readKey(section, "side_m", &config.forest.side_m),
+        app.count("--velocity") ? Status::ok()
+                                : readKey(section, "max_velocity_m_s", &config.max_velocity_m_s),
+        app.count("--camera") ? Status::ok() : readKey(section, "camera", &camera),
+        app.count("--rate") ? Status::ok() : readKey(section, "rate_hz", &rate_hz)}) {
+    if (!s) return spdlog::error("{}", s.message()), 2;
+  }
+  Result<sim::DisparityMode> mode = sim::parseDisparityMode(camera);
+  if (!mode) return spdlog::error("{}", mode.status().message()), 2;
+  config.camera.mode = mode.value();
+  Result<SimNode> node = SimNode::create(config);
+  if (!node) return spdlog::error("{}", node.status().message()), 2;
+  Result<std::unique_ptr<Bus>> bus = Bus::create("sim", common);
+  if (!bus) return spdlog::error("{}", bus.status().message()), 1;
+  Bus& b = *bus.value();
+  auto disparity =
+      transport::Writer::create(b.participant(), topics::kDisparity, transport::Qos::kSensor).value();
+  auto odometry =
+      transport::Writer::create(b.participant(), topics::kOdometry, transport::Qos::kSensor).value();
+  auto goal = transport::Writer::create(b.participant(), topics::kGoal, transport::Qos::kLatched).value();
+  auto trajectories =
+      transport::Reader::create(b.participant(), topics::kTrajectory, transport::Qos::kReliable).value();
+  installSignalHandlers();
+  (void)b.publish(goal, node.value().goal(1));
+  spdlog::info("sim up: {} trees, mission {:.1f} m, camera {} at {} Hz, domain {}",
+               node.value().forest().trees().size(), node.value().mission().distanceM(), camera, rate_hz,
+               common.domain);
+
+  Health health;
+  std::uint64_t traj_seq = 0;
+  std::vector<Eigen::Vector3d> path;
+  bool flying = false;
+  long long frame = 0;
+  sim::RunOutcome outcome = sim::RunOutcome::kInProgress;
+  const auto started = std::chrono::steady_clock::now();
+  auto last_health = started;
+  runEvery(std::chrono::milliseconds(static_cast<int>(1000.0 / rate_hz)), [&] {
+    if (outcome != sim::RunOutcome::kInProgress) return;
+    for (const msg::Trajectory& t : takeMessages<msg::Trajectory>(trajectories, &health, &traj_seq)) {
+      if (Status s = node.value().onTrajectory(t); !s) {
+        spdlog::warn("dropped a trajectory: {}", s.message());
+        continue;
+      }
+      if (!flying) spdlog::info("first trajectory from {}: flying", t.planner());
+      flying = true;
+    }
+    const double t = static_cast<double>(frame) / rate_hz;
+    if (flying) {
+      outcome = node.value().advanceTo(t);
+      path.push_back(node.value().state().position_m);
+      ++frame;
+    }
+    (void)b.publish(odometry, node.value().odometry());
+    msg::Disparity d = node.value().renderDisparity();
+    const auto& px = d.disparity_px();
+    Result<bool> moved = b.putBulk(
+        topics::kDisparity, {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
+        px.size() * sizeof(float), d.mutable_bulk());
+    if (moved && moved.value()) d.clear_disparity_px();
+    (void)b.publish(disparity, d);
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_health >= std::chrono::seconds(1)) {
+      last_health = now;
+      health.stats = {{"frames", static_cast<double>(node.value().stats().frames)},
+                      {"flight_time_s", t},
+                      {"trajectories", static_cast<double>(node.value().stats().trajectories)}};
+      b.publishHealth(health, std::chrono::duration<double>(now - started).count());
+      const Eigen::Vector3d& p = node.value().state().position_m;
+      spdlog::info("t {:.1f} s at ({:.1f}, {:.1f}, {:.1f}), {:.1f} m to the goal", t, p.x(), p.y(), p.z(),
+                   (node.value().mission().goal_m - p).norm());
+    }
+    if (outcome != sim::RunOutcome::kInProgress) {
+      const sim::RunMetrics& m = node.value().metrics();
+      spdlog::info("outcome: {} after {:.1f} s, path {:.1f} m, min clearance {:.2f} m",
+                   sim::toString(outcome), m.outcome_time_s, m.path_length_m, m.min_tree_clearance_m);
+      writeResults(out, node.value(), path, rate_hz, health);
+      std::raise(SIGTERM);  // ends runEvery: the flight is over
+    }
+  });
+  return outcome == sim::RunOutcome::kInProgress ? 0 : (outcome == sim::RunOutcome::kSuccess ? 0 : 3);
+}

@@ -1,0 +1,19 @@
+# Configuration of the pipeline's services, one section each; command-line options override these.
+sim:
+  seed: 1
+  density: 0.1         # trees per square metre
+  side_m: 50.0         # forest square
+  max_velocity_m_s: 2.0
+  camera: noisy        # noisy | ideal | sgbm
+  rate_hz: 20.0        # camera (and odometry) rate
+mapper:
+  map: multires64x32L3@0.15
+  keyframe_every: 20   # a keyframe every second at 20 Hz
+edt:
+  map: multires64x32L3@0.15
+  rate_hz: 10.0        # the EDT's own rate; deltas in between are coalesced
+  truncation_m: 1.0
+planner:
+  planner: ewok        # ewok | guided
+  map: multires64x32L3@0.15
+  rate_hz: 2.0

@@ -54,6 +54,11 @@ Status EdtNode::onDelta(const msg::MapDelta& message) {
   if (!d) return fail(d.status());
   const std::uint64_t seq = message.delta_seq();
   if (seq == 0) return fail(Status::invalid("edt: delta sequence numbers start at 1"));
+  if (synced_ && message.mapper_epoch() != epoch_) {  // a restarted mapper: its map starts afresh
+    ++stats_.restarts;
+    synced_ = false;
+    buffered_.clear();
+  }
   if (!synced_) {
     if (buffered_.size() >= config_.max_buffered_deltas) buffered_.pop_front();
     buffered_.push_back(message);
@@ -84,19 +89,20 @@ Status EdtNode::onDelta(const msg::MapDelta& message) {
 Status EdtNode::onKeyframe(const msg::MapKeyframe& message, const std::vector<std::uint8_t>* bulk) {
   Result<occupancy::GridState> state = messages::fromProto(message, bulk);
   if (!state) return fail(state.status());
-  if (synced_ && message.delta_seq() <= last_seq_) return Status::ok();  // nothing new
+  if (synced_ && message.mapper_epoch() == epoch_ && message.delta_seq() <= last_seq_) return Status::ok();
   if (Status s = mirror_.importState(state.value()); !s) return fail(s);
   ++stats_.keyframes;
   synced_ = true;
   batch_next_ = true;
   pending_.clear();
   last_seq_ = message.delta_seq();
+  epoch_ = message.mapper_epoch();
   stamp_ns_ = message.header().stamp_ns();
   // Replay what arrived meanwhile: deltas after the keyframe's, while they are consecutive.
   std::deque<msg::MapDelta> buffered = std::move(buffered_);
   buffered_.clear();
   for (const msg::MapDelta& d : buffered) {
-    if (d.delta_seq() <= last_seq_) continue;
+    if (d.mapper_epoch() != epoch_ || d.delta_seq() <= last_seq_) continue;
     if (Status s = onDelta(d); !s) return s;
   }
   return Status::ok();

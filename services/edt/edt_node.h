@@ -28,6 +28,7 @@ struct EdtNodeStats {
   std::uint64_t deltas = 0;      // applied to the mirror
   std::uint64_t invalid = 0;     // rejected messages
   std::uint64_t gaps = 0;        // sequence gaps noticed (deltas lost)
+  std::uint64_t restarts = 0;    // a new mapper epoch (the mapper restarted)
   std::uint64_t duplicates = 0;  // deltas at or before the last applied one, ignored
   std::uint64_t keyframes = 0;   // keyframes imported
   std::uint64_t updates = 0;     // EDT runs
@@ -67,6 +68,7 @@ class EdtNode {
   bool synced_ = false;
   bool batch_next_ = true;  // the next run recomputes everything (first run, after a keyframe)
   std::uint64_t last_seq_ = 0;
+  std::uint64_t epoch_ = 0;             // of the mapper the mirror follows
   std::int64_t stamp_ns_ = 0;           // newest data the mirror reflects
   edt::MapDelta pending_;               // applied to the mirror, not yet to the EDT
   std::deque<msg::MapDelta> buffered_;  // received while waiting for a keyframe

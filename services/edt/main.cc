@@ -82,7 +82,8 @@ int main(int argc, char** argv) {
       msg::KeyframeRequest r;
       messages::fillHeader(r.mutable_header(), transport::nowNs(), ++request_seq, "world", "edt");
       r.set_last_delta_seq(node.value().lastDeltaSeq());
-      r.set_reason(node.value().stats().gaps > 0 ? "delta gap" : "start");
+      const EdtNodeStats& st = node.value().stats();
+      r.set_reason(st.restarts > 0 ? "mapper restarted" : st.gaps > 0 ? "delta gap" : "start");
       (void)b.publish(requests, r);
     }
     const auto t0 = std::chrono::steady_clock::now();
@@ -102,6 +103,7 @@ int main(int argc, char** argv) {
       const EdtNodeStats& s = node.value().stats();
       health.stats = {{"deltas", static_cast<double>(s.deltas)},
                       {"gaps", static_cast<double>(s.gaps)},
+                      {"mapper_restarts", static_cast<double>(s.restarts)},
                       {"keyframes", static_cast<double>(s.keyframes)},
                       {"updates", static_cast<double>(s.updates)},
                       {"edt_ms_mean", edt_runs ? edt_ms_sum / edt_runs : 0.0},

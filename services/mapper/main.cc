@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
                    readKey(section, "keyframe_every", &config.keyframe_every)}) {
     if (!s) return spdlog::error("{}", s.message()), 2;
   }
+  config.epoch = static_cast<std::uint64_t>(transport::nowNs());
   Result<MapperNode> node = MapperNode::create(config);
   if (!node) return spdlog::error("{}", node.status().message()), 2;
   Result<std::unique_ptr<Bus>> bus = Bus::create("mapper", common);

@@ -23,6 +23,7 @@ msg::MapKeyframe MapperNode::keyframe(std::int64_t stamp_ns) const {
   msg::MapKeyframe k;
   messages::fillHeader(k.mutable_header(), stamp_ns, stats_.keyframes + 1, "world", "mapper");
   k.set_delta_seq(delta_seq_);
+  k.set_mapper_epoch(config_.epoch);
   messages::toProto(grid_.exportState(), &k);
   return k;
 }
@@ -63,6 +64,7 @@ Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
   messages::fillHeader(out.delta.mutable_header(), message.header().stamp_ns(), delta_seq_, "world",
                        "mapper");
   out.delta.set_delta_seq(delta_seq_);
+  out.delta.set_mapper_epoch(config_.epoch);
   messages::toProto(grid_.geometry().config(), out.delta.mutable_config());
   messages::toProto(delta, grid_.geometry().numLevels(), &out.delta);
   if (keyframe_requested_ || delta_seq_ % static_cast<std::uint64_t>(config_.keyframe_every) == 0) {

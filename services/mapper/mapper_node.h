@@ -18,6 +18,8 @@ namespace scrollgrid::services {
 struct MapperConfig {
   std::string map = "multires64x32L3@0.15";  // occupancy::parseGridSpec
   int keyframe_every = 20;                   // deltas between periodic keyframes (1 s at 20 Hz)
+  std::uint64_t epoch = 1;  // identifies this mapper's run (the service sets its start time): consumers
+                            // notice a restarted mapper, whose delta sequence starts again at 1
   Status validate() const;
 };
 

@@ -158,6 +158,36 @@ TEST(Pipeline, EdtResynchronisesAfterLostDeltas) {
   expectMirrorsMapper(p.edt, p.mapper);
 }
 
+TEST(Pipeline, EdtFollowsARestartedMapper) {
+  Pipeline p = makePipeline(smallWorld(0.05, 6));
+  ASSERT_TRUE(p.planner.onGoal(wire(p.sim.goal(1))).isOk());
+  for (int k = 0; k < 20 * 8; ++k) {
+    if (k == 80) {  // the mapper process dies and a new one starts with an empty grid and a new epoch
+      MapperConfig c;
+      c.epoch = 2;
+      p.mapper = MapperNode::create(c).value();
+    }
+    p.sim.advanceTo(k * 0.05);
+    ASSERT_TRUE(p.planner.onOdometry(wire(p.sim.odometry())).isOk());
+    Result<MapperOutput> out = p.mapper.onDisparity(wire(p.sim.renderDisparity()));
+    ASSERT_TRUE(out.isOk());
+    ASSERT_TRUE(p.edt.onDelta(wire(out.value().delta)).isOk());
+    if (out.value().keyframe) ASSERT_TRUE(p.edt.onKeyframe(wire(*out.value().keyframe)).isOk());
+    if (k % 2 == 0) {
+      if (std::optional<msg::EdtUpdate> u = p.edt.update())
+        ASSERT_TRUE(p.planner.onEdtUpdate(wire(*u)).isOk());
+    }
+    if (k % 10 == 0) {
+      if (std::optional<msg::Trajectory> t = p.planner.tick())
+        ASSERT_TRUE(p.sim.onTrajectory(wire(*t)).isOk());
+    }
+  }
+  EXPECT_EQ(p.edt.stats().restarts, 1u);
+  ASSERT_FALSE(p.edt.needsKeyframe());
+  (void)p.edt.update();
+  expectMirrorsMapper(p.edt, p.mapper);
+}
+
 TEST(Pipeline, NodesRejectBadMessagesAndKeepRunning) {
   Pipeline p = makePipeline(smallWorld(0.0, 1));
   p.sim.advanceTo(0.0);

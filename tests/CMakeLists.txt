@@ -29,6 +29,11 @@ if(SERVICE_TESTS)
   add_test(NAME services COMMAND test_services)
 endif()
 
+# The pipeline's processes under supervisord (tests/integration): needs the service executables.
+add_test(NAME integration COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/pipeline_test.sh
+                                  $<TARGET_FILE:service_sim>)
+set_tests_properties(integration PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+
 if(SCROLLGRID_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
 endif()

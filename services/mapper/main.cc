@@ -1,6 +1,8 @@
 // scrollgrid_mapper: disparity images in, map deltas and keyframes out (mapper_node.h).
 
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 
 #include "mapper_node.h"
 #include "runtime/runtime.h"
@@ -14,7 +16,10 @@ int main(int argc, char** argv) {
   CommonOptions common;
   addCommonOptions(app, &common);
   MapperConfig config;
+  std::string state_file;
   app.add_option("--map", config.map, "Map spec (key[@cell_m])");
+  app.add_option("--state-file", state_file,
+                 "Where the grid is saved with every keyframe and restored from on start (empty: not kept)");
   CLI11_PARSE(app, argc, argv);
   setupLogging("mapper", common.log_level);
   Result<YAML::Node> yaml = loadYaml(common.config_path);
@@ -28,6 +33,17 @@ int main(int argc, char** argv) {
   config.epoch = static_cast<std::uint64_t>(transport::nowNs());
   Result<MapperNode> node = MapperNode::create(config);
   if (!node) return spdlog::error("{}", node.status().message()), 2;
+  if (!state_file.empty()) {  // a restarted mapper continues its map
+    std::ifstream in(state_file, std::ios::binary);
+    msg::MapKeyframe saved;
+    if (in && saved.ParseFromIstream(&in)) {
+      if (Status s = node.value().restore(saved); !s) {
+        spdlog::warn("ignoring the saved grid {}: {}", state_file, s.message());
+      } else {
+        spdlog::info("restored the grid saved at {:.1f} s from {}", messages::toS(saved.header().stamp_ns()), state_file);
+      }
+    }
+  }
   Result<std::unique_ptr<Bus>> bus = Bus::create("mapper", common);
   if (!bus) return spdlog::error("{}", bus.status().message()), 1;
   Bus& b = *bus.value();
@@ -75,6 +91,11 @@ int main(int argc, char** argv) {
       (void)b.publish(deltas, out.value().delta);
       if (out.value().keyframe) {
         msg::MapKeyframe& k = *out.value().keyframe;
+        if (!state_file.empty()) {  // atomically: a kill mid-write leaves the previous file
+          const std::string tmp = state_file + ".tmp";
+          std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+          if (k.SerializeToOstream(&f) && f.flush()) std::filesystem::rename(tmp, state_file);
+        }
         const std::string& cells = k.cells();
         Result<bool> moved = b.putBulk(topics::kMapKeyframe,
                                        {reinterpret_cast<const std::uint8_t*>(cells.data()), cells.size()},

@@ -28,6 +28,12 @@ msg::MapKeyframe MapperNode::keyframe(std::int64_t stamp_ns) const {
   return k;
 }
 
+Status MapperNode::restore(const msg::MapKeyframe& keyframe) {
+  Result<occupancy::GridState> state = messages::fromProto(keyframe);
+  if (!state) return state.status();
+  return grid_.importState(state.value());
+}
+
 Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
                                              const std::vector<std::uint8_t>* bulk) {
   Result<messages::DisparityData> d = messages::fromProto(message, bulk);

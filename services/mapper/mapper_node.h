@@ -44,6 +44,9 @@ class MapperNode {
   // message is counted and returns its reason; the grid is then unchanged.
   Result<MapperOutput> onDisparity(const msg::Disparity& message,
                                    const std::vector<std::uint8_t>* bulk = nullptr);
+  // Restores the grid from a keyframe (a restarted mapper continues the map it had); the grid is
+  // unchanged on error.
+  Status restore(const msg::MapKeyframe& keyframe);
   // A keyframe request: the next output carries a keyframe.
   void requestKeyframe() { keyframe_requested_ = true; }
   // The current grid as a keyframe message.

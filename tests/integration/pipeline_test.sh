@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Integration test: the pipeline under supervisord on loopback, in a DDS domain of its own, flies a small
+# forest to the goal while every service is killed with SIGKILL once (the supervisor restarts it and it
+# rejoins) and the planner is swapped for the guided one; then everything stops and no shared-memory
+# segment is left. Usage: pipeline_test.sh BUILD/bin/scrollgrid-sim
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/../.."
+export SCROLLGRID_BUILD_DIR=$(realpath --relative-to="$PWD" "$(dirname "$(dirname "$1")")")
+export SCROLLGRID_RUN_DIR=$(mktemp -d /tmp/scrollgrid-it.XXXXXX)
+export SCROLLGRID_DOMAIN=$((201 + $$ % 30))
+conf=deploy/supervisord.conf
+ctl() { supervisorctl -c "$conf" "$@"; }
+fail() { echo "FAIL: $*"; cat "$out"; tail -n 20 "$SCROLLGRID_RUN_DIR"/*.log; exit 1; }
+
+out=$(mktemp /tmp/scrollgrid-it-out.XXXXXX)
+tools/pipeline.sh --no-build --side 24 --density 0.03 --seed 2 --velocity 1.5 > "$out" 2>&1 &
+launcher=$!
+# Faults once the flight runs: kill -9 each service, then swap planners.
+for _ in $(seq 60); do grep -q "flying" "$SCROLLGRID_RUN_DIR/sim.log" 2>/dev/null && break; sleep 0.5; done
+grep -q "flying" "$SCROLLGRID_RUN_DIR/sim.log" || fail "the flight did not start"
+for svc in edt mapper planner; do
+  pid=$(ctl pid "$svc")
+  kill -9 "$pid"
+  echo "killed $svc ($pid)"
+  sleep 4
+  [[ $(ctl pid "$svc") != "$pid" && $(ctl pid "$svc") != 0 ]] || fail "$svc was not restarted"
+done
+ctl stop planner
+ctl start planner_guided
+echo "swapped to the guided planner"
+wait "$launcher" || fail "tools/pipeline.sh failed"
+cat "$out"
+grep -q '"outcome": "success"' "$SCROLLGRID_RUN_DIR/flight/summary.json" || fail "the flight did not reach the goal"
+grep -q "resynchronised from keyframe" "$SCROLLGRID_RUN_DIR/edt.log" || fail "the EDT never resynchronised"
+grep -q "shared-memory segments left: 0" "$out" || fail "shared memory left behind"
+ls /dev/shm | grep -q "^scrollgrid\.$SCROLLGRID_DOMAIN\." && fail "shared memory left behind"
+rm -rf "$SCROLLGRID_RUN_DIR" "$out"
+echo "PASS"

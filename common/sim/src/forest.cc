@@ -5,7 +5,6 @@
 #include <limits>
 #include <random>
 #include <sstream>
-
 namespace scrollgrid::sim {
 namespace {
 
@@ -49,8 +48,9 @@ std::optional<Entry> enter(const Interval& a, const Interval& b, double t_max) {
   return Entry{lo, a.lo >= b.lo, false};
 }
 
-// The trunk: the solid cylinder rho <= r, 0 <= z <= h (lateral surface and both caps).
-std::optional<RayHit> hitTrunk(const Tree& tr, const Point3& o, const Point3& d, double t_max) {
+// The trunk: the solid cylinder rho <= r, 0 <= z <= h (lateral surface and both caps). Entry of the ray, or
+// nullopt when it misses within t_max; trunkNormal gives the normal there.
+std::optional<Entry> trunkEntry(const Tree& tr, const Point3& o, const Point3& d, double t_max) {
   const Eigen::Vector2d oc = o.head<2>() - tr.position_m;
   const Eigen::Vector2d dxy = d.head<2>();
   const double a = dxy.squaredNorm();
@@ -66,31 +66,29 @@ std::optional<RayHit> hitTrunk(const Tree& tr, const Point3& o, const Point3& d,
     lateral = {(-b - s) / a, (-b + s) / a};
   }
   const Interval z = slab(o.z(), d.z(), 0.0, tr.height_m);
-  const std::optional<Entry> e = enter(lateral, z, t_max);
-  if (!e) return std::nullopt;
-  RayHit h;
-  h.t_m = e->t;
-  h.kind = SurfaceKind::kTrunk;
-  if (e->inside) {
-    h.normal = -d;
-  } else if (e->from_a) {
-    const Eigen::Vector2d radial = (oc + e->t * dxy) / tr.trunk_radius_m;
-    h.normal = Point3(radial.x(), radial.y(), 0.0);
-  } else {
-    h.normal = Point3(0.0, 0.0, d.z() < 0.0 ? 1.0 : -1.0);  // top cap from above, bottom cap from below
-  }
-  return h;
+  return enter(lateral, z, t_max);
 }
+
+Point3 trunkNormal(const Tree& tr, const Point3& o, const Point3& d, const Entry& e) {
+  if (e.inside) return -d;
+  if (e.from_a) {
+    const Eigen::Vector2d radial = (o.head<2>() - tr.position_m + e.t * d.head<2>()) / tr.trunk_radius_m;
+    return Point3(radial.x(), radial.y(), 0.0);
+  }
+  return Point3(0.0, 0.0, d.z() < 0.0 ? 1.0 : -1.0);  // top cap from above, bottom cap from below
+}
+
+double crownSlope(const Tree& tr) { return tr.crown_radius_m / (tr.height_m - tr.crown_base_m); }
 
 // The crown: the solid cone rho <= k (h - z), zb <= z <= h with k = R / (h - zb) (lateral surface and base
 // disc). It is convex, so the ray meets it in one interval: the slab [zb, h] intersected with the set where
 // the quadratic |oc + t d_xy|^2 - k^2 (h - z(t))^2 <= 0 (both nappes of the double cone; only the lower one
 // reaches into the slab).
-std::optional<RayHit> hitCrown(const Tree& tr, const Point3& o, const Point3& d, double t_max) {
+// k is crownSlope(tr), which the index keeps at hand.
+std::optional<Entry> crownEntry(const Tree& tr, double k, const Point3& o, const Point3& d, double t_max) {
   if (tr.crown_radius_m <= 0.0) return std::nullopt;
   const Interval z = slab(o.z(), d.z(), tr.crown_base_m, tr.height_m);
   if (z.empty() || z.lo > t_max || z.hi < 0.0) return std::nullopt;
-  const double k = tr.crown_radius_m / (tr.height_m - tr.crown_base_m);
   const Eigen::Vector2d oc = o.head<2>() - tr.position_m;
   const Eigen::Vector2d dxy = d.head<2>();
   const double hz = tr.height_m - o.z();
@@ -128,41 +126,20 @@ std::optional<RayHit> hitCrown(const Tree& tr, const Point3& o, const Point3& d,
     const std::optional<Entry> e = enter(pieces[i], z, t_max);
     if (e && (!best || e->t < best->t)) best = e;
   }
-  if (!best) return std::nullopt;
-  RayHit h;
-  h.t_m = best->t;
-  h.kind = SurfaceKind::kCrown;
-  if (best->inside) {
-    h.normal = -d;
-  } else if (best->from_a) {
-    const Eigen::Vector2d rel = oc + best->t * dxy;
+  return best;
+}
+
+Point3 crownNormal(const Tree& tr, const Point3& o, const Point3& d, const Entry& e) {
+  if (e.inside) return -d;
+  if (e.from_a) {
+    const Eigen::Vector2d dxy = d.head<2>();
+    const Eigen::Vector2d rel = o.head<2>() - tr.position_m + e.t * dxy;
     const double rho = rel.norm();
     const Eigen::Vector2d radial =
         rho > 1e-12 ? Eigen::Vector2d(rel / rho) : Eigen::Vector2d(-dxy.normalized());
-    h.normal = Point3(radial.x(), radial.y(), k).normalized();
-  } else {
-    h.normal = Point3(0.0, 0.0, d.z() < 0.0 ? 1.0 : -1.0);  // the base disc (or the apex point)
+    return Point3(radial.x(), radial.y(), crownSlope(tr)).normalized();
   }
-  return h;
-}
-
-std::optional<RayHit> hitTree(const Tree& tr, int index, const Point3& o, const Point3& d, double t_max) {
-  // Cheap rejects: the ray stays out of the tree's height range, or passes its axis farther than its reach.
-  const Interval z = slab(o.z(), d.z(), 0.0, tr.height_m);
-  if (z.lo > t_max || z.hi < 0.0 || z.empty()) return std::nullopt;
-  const Eigen::Vector2d oc = o.head<2>() - tr.position_m;
-  const Eigen::Vector2d dxy = d.head<2>();
-  const double a = dxy.squaredNorm();
-  const double reach = std::max(tr.trunk_radius_m, tr.crown_radius_m);
-  const double closest2 = a > 1e-18 ? oc.squaredNorm() - std::pow(oc.dot(dxy), 2) / a : oc.squaredNorm();
-  if (closest2 > reach * reach * (1.0 + 1e-12) + 1e-12) return std::nullopt;
-  std::optional<RayHit> best = hitTrunk(tr, o, d, t_max);
-  if (best) t_max = best->t_m;
-  if (std::optional<RayHit> crown = hitCrown(tr, o, d, t_max); crown && (!best || crown->t_m < best->t_m)) {
-    best = crown;
-  }
-  if (best) best->tree = index;
-  return best;
+  return Point3(0.0, 0.0, d.z() < 0.0 ? 1.0 : -1.0);  // the base disc (or the apex point)
 }
 
 // Ground first: below the ground counts as inside it.
@@ -201,6 +178,37 @@ double treeClearance(const Tree& t, const Point3& p) {
 }
 
 }  // namespace
+
+// A hit on a tree part before the normal is computed. Hits are ordered by distance, then by tree index,
+// then trunk before crown: the order in which raycastHitBruteForce keeps them, so that the index returns the
+// same hit on ties. Before any tree is hit, best holds the ground, which wins ties, or nothing at the
+// maximum range, which loses them.
+struct Forest::PartHit {
+  static constexpr int kGround = -1, kNothing = std::numeric_limits<int>::max();
+  double t;
+  int tree;
+  bool crown;
+  bool from_side, inside;  // Entry's from_a and inside, for the normal
+  static PartHit start(const std::optional<RayHit>& ground, double max_range_m) {
+    return {ground ? ground->t_m : max_range_m, ground ? kGround : kNothing, false, false, false};
+  }
+  bool isTree() const { return tree != kGround && tree != kNothing; }
+  bool before(const PartHit& other) const {
+    if (t != other.t) return t < other.t;
+    if (tree != other.tree) return tree < other.tree;
+    return !crown && other.crown;
+  }
+  // The hit on tree tr with its outward normal.
+  RayHit toRayHit(const Tree& tr, const Point3& o, const Point3& d) const {
+    RayHit h;
+    h.t_m = t;
+    h.tree = tree;
+    h.kind = crown ? SurfaceKind::kCrown : SurfaceKind::kTrunk;
+    h.normal = crown ? crownNormal(tr, o, d, Entry{t, from_side, inside})
+                     : trunkNormal(tr, o, d, Entry{t, from_side, inside});
+    return h;
+  }
+};
 
 const TreeShape& treeShape(int index) {
   SCROLLGRID_CHECK(index >= 0 && index < kNumTreeShapes, "tree shape index out of range");
@@ -269,8 +277,11 @@ Forest::Forest(std::vector<Tree> trees, double side_m) : trees_(std::move(trees)
 void Forest::buildIndex() {
   max_height_m_ = 0.0;
   cells_x_ = cells_y_ = 0;
-  cell_start_.clear();
-  cell_items_.clear();
+  trunk_start_.clear();
+  crown_start_.clear();
+  trunk_items_.clear();
+  crown_items_.clear();
+  cell_bounds_.clear();
   if (trees_.empty()) return;
   Eigen::Vector2d lo(kInf, kInf), hi(-kInf, -kInf);
   for (const Tree& t : trees_) {
@@ -279,43 +290,68 @@ void Forest::buildIndex() {
     hi = hi.cwiseMax(t.position_m + Eigen::Vector2d::Constant(reach));
     max_height_m_ = std::max(max_height_m_, t.height_m);
   }
-  // About 2 m cells, fewer for huge extents so the index stays small.
+  // 1.5 m cells (measured fastest for camera rays at 1 m altitude among 1-4 m), larger for huge extents so
+  // the index stays small.
   const double extent = std::max(hi.x() - lo.x(), hi.y() - lo.y());
-  cell_m_ = std::max(2.0, extent / 2048.0);
+  cell_m_ = std::max(1.5, extent / 2048.0);
   grid_min_m_ = lo;
   cells_x_ = std::max(1, static_cast<int>(std::ceil((hi.x() - lo.x()) / cell_m_)));
   cells_y_ = std::max(1, static_cast<int>(std::ceil((hi.y() - lo.y()) / cell_m_)));
   const std::size_t num_cells = static_cast<std::size_t>(cells_x_) * cells_y_;
-  std::vector<std::vector<std::uint32_t>> lists(num_cells);
-  for (std::size_t i = 0; i < trees_.size(); ++i) {
-    const Tree& t = trees_[i];
-    const double reach = std::max(t.trunk_radius_m, t.crown_radius_m);
-    const int x0 = std::clamp(static_cast<int>(std::floor((t.position_m.x() - reach - lo.x()) / cell_m_)), 0,
-                              cells_x_ - 1);
-    const int x1 = std::clamp(static_cast<int>(std::floor((t.position_m.x() + reach - lo.x()) / cell_m_)), 0,
-                              cells_x_ - 1);
-    const int y0 = std::clamp(static_cast<int>(std::floor((t.position_m.y() - reach - lo.y()) / cell_m_)), 0,
-                              cells_y_ - 1);
-    const int y1 = std::clamp(static_cast<int>(std::floor((t.position_m.y() + reach - lo.y()) / cell_m_)), 0,
-                              cells_y_ - 1);
+  cell_bounds_.assign(num_cells, CellBounds{-kInf, kInf, -kInf});
+  std::vector<std::vector<std::uint32_t>> trunks(num_cells);
+  std::vector<std::vector<CrownItem>> crowns(num_cells);
+  // Calls add(cell) for each cell that the disc of the given radius around tree t overlaps.
+  auto forCells = [&](const Tree& t, double radius, auto&& add) {
+    const auto cellOf = [&](double v, double v0, int n) {
+      return std::clamp(static_cast<int>(std::floor((v - v0) / cell_m_)), 0, n - 1);
+    };
+    const int x0 = cellOf(t.position_m.x() - radius, lo.x(), cells_x_);
+    const int x1 = cellOf(t.position_m.x() + radius, lo.x(), cells_x_);
+    const int y0 = cellOf(t.position_m.y() - radius, lo.y(), cells_y_);
+    const int y1 = cellOf(t.position_m.y() + radius, lo.y(), cells_y_);
     for (int ix = x0; ix <= x1; ++ix) {
       for (int iy = y0; iy <= y1; ++iy) {
-        // Keep only cells the disc overlaps (closest point of the cell to the centre within reach).
+        // Keep only cells the disc overlaps (closest point of the cell to the centre within the radius).
         const Eigen::Vector2d cmin = lo + cell_m_ * Eigen::Vector2d(ix, iy);
         const Eigen::Vector2d closest =
             t.position_m.cwiseMax(cmin).cwiseMin(cmin + Eigen::Vector2d::Constant(cell_m_));
-        if ((closest - t.position_m).squaredNorm() > reach * reach * (1.0 + 1e-9) + 1e-12) continue;
-        lists[static_cast<std::size_t>(iy) * cells_x_ + ix].push_back(static_cast<std::uint32_t>(i));
+        if ((closest - t.position_m).squaredNorm() > radius * radius * (1.0 + 1e-9) + 1e-12) continue;
+        add(static_cast<std::size_t>(iy) * cells_x_ + ix);
       }
     }
+  };
+  for (std::size_t i = 0; i < trees_.size(); ++i) {
+    const Tree& t = trees_[i];
+    const auto index = static_cast<std::uint32_t>(i);
+    forCells(t, t.trunk_radius_m, [&](std::size_t c) {
+      trunks[c].push_back(index);
+      cell_bounds_[c].trunk_top_m = std::max(cell_bounds_[c].trunk_top_m, t.height_m);
+    });
+    if (t.crown_radius_m <= 0.0) continue;
+    forCells(t, t.crown_radius_m, [&](std::size_t c) {
+      crowns[c].push_back(CrownItem{t.crown_base_m, t.height_m, crownSlope(t), index});
+      cell_bounds_[c].crown_lo_m = std::min(cell_bounds_[c].crown_lo_m, t.crown_base_m);
+      cell_bounds_[c].crown_hi_m = std::max(cell_bounds_[c].crown_hi_m, t.height_m);
+    });
   }
-  cell_start_.resize(num_cells + 1);
-  cell_start_[0] = 0;
-  for (std::size_t c = 0; c < num_cells; ++c) {
-    cell_start_[c + 1] = cell_start_[c] + static_cast<std::uint32_t>(lists[c].size());
+  auto flatten = [num_cells](const auto& lists, std::vector<std::uint32_t>& start, auto& items) {
+    start.resize(num_cells + 1);
+    start[0] = 0;
+    for (std::size_t c = 0; c < num_cells; ++c) {
+      start[c + 1] = start[c] + static_cast<std::uint32_t>(lists[c].size());
+    }
+    items.reserve(start.back());
+    for (const auto& l : lists) items.insert(items.end(), l.begin(), l.end());
+  };
+  // Crowns by ascending base (then tree), so that a ray stops scanning a cell at the first base above it.
+  for (auto& l : crowns) {
+    std::sort(l.begin(), l.end(), [](const CrownItem& a, const CrownItem& b) {
+      return a.base_m < b.base_m || (a.base_m == b.base_m && a.tree < b.tree);
+    });
   }
-  cell_items_.reserve(cell_start_.back());
-  for (const auto& l : lists) cell_items_.insert(cell_items_.end(), l.begin(), l.end());
+  flatten(trunks, trunk_start_, trunk_items_);
+  flatten(crowns, crown_start_, crown_items_);
 }
 
 double Forest::clearanceM(const Point3& p) const {
@@ -334,88 +370,149 @@ int Forest::nearestTree(const Point3& p) const {
   return best;
 }
 
-std::optional<double> Forest::raycast(const Point3& origin, const Point3& dir, double max_range_m) const {
-  const std::optional<RayHit> h = raycastHit(origin, dir, max_range_m);
-  if (!h) return std::nullopt;
-  return h->t_m;
-}
-
 std::optional<RayHit> Forest::raycastHitBruteForce(const Point3& origin, const Point3& dir,
                                                    double max_range_m) const {
-  std::optional<RayHit> best = hitGround(origin, dir, max_range_m);
-  double t_max = best ? best->t_m : max_range_m;
+  const std::optional<RayHit> ground = hitGround(origin, dir, max_range_m);
+  PartHit best = PartHit::start(ground, max_range_m);
   for (std::size_t i = 0; i < trees_.size(); ++i) {
-    if (std::optional<RayHit> h = hitTree(trees_[i], static_cast<int>(i), origin, dir, t_max);
-        h && (!best || h->t_m < best->t_m)) {
-      best = h, t_max = h->t_m;
+    for (const bool crown : {false, true}) {
+      const std::optional<Entry> e = crown ? crownEntry(trees_[i], crownSlope(trees_[i]), origin, dir, best.t)
+                                           : trunkEntry(trees_[i], origin, dir, best.t);
+      if (!e) continue;
+      if (const PartHit h{e->t, static_cast<int>(i), crown, e->from_a, e->inside}; h.before(best)) best = h;
     }
   }
-  return best;
+  if (!best.isTree()) return ground;
+  return best.toRayHit(trees_[static_cast<std::size_t>(best.tree)], origin, dir);
+}
+
+std::optional<double> Forest::raycast(const Point3& o, const Point3& d, double max_range_m) const {
+  const std::optional<RayHit> ground = hitGround(o, d, max_range_m);
+  if (ground && ground->t_m == 0.0) return 0.0;
+  PartHit best = PartHit::start(ground, max_range_m);
+  nearestTreePart(o, d, best);
+  if (best.isTree()) return best.t;
+  if (ground) return ground->t_m;
+  return std::nullopt;
 }
 
 std::optional<RayHit> Forest::raycastHit(const Point3& o, const Point3& d, double max_range_m) const {
-  std::optional<RayHit> best = hitGround(o, d, max_range_m);
-  if (best && best->t_m == 0.0) return best;
-  double t_best = best ? best->t_m : max_range_m;
-  if (trees_.empty()) return best;
+  const std::optional<RayHit> ground = hitGround(o, d, max_range_m);
+  if (ground && ground->t_m == 0.0) return ground;
+  PartHit best = PartHit::start(ground, max_range_m);
+  nearestTreePart(o, d, best);
+  if (!best.isTree()) return ground;
+  return best.toRayHit(trees_[static_cast<std::size_t>(best.tree)], o, d);
+}
+
+void Forest::nearestTreePart(const Point3& o, const Point3& d, PartHit& result) const {
+  if (trees_.empty()) return;
+  PartHit best = result;  // a local copy the compiler can keep in registers
+  // Reciprocals of the direction (0 along axes it is parallel to), so that clipping and the DDA need no
+  // divisions. These only bound where to look; the hits are computed exactly as in the brute force.
+  double inv_d[3];
+  for (int a = 0; a < 3; ++a) inv_d[a] = std::abs(d[a]) < 1e-15 ? 0.0 : 1.0 / d[a];
   // The part of the ray below the tallest tree and inside the index's box.
-  double t_lo = 0.0, t_hi = t_best;
-  const Interval below = slab(o.z(), d.z(), -kInf, max_height_m_);
-  t_lo = std::max(t_lo, below.lo);
-  t_hi = std::min(t_hi, below.hi);
-  const Eigen::Vector2d gmax = grid_min_m_ + cell_m_ * Eigen::Vector2d(cells_x_, cells_y_);
-  for (int a = 0; a < 2; ++a) {
-    const Interval s = slab(o[a], d[a], grid_min_m_[a], gmax[a]);
-    t_lo = std::max(t_lo, s.lo);
-    t_hi = std::min(t_hi, s.hi);
-  }
-  if (t_lo > t_hi) return best;
+  double t_lo = 0.0, t_hi = best.t;
+  auto clip = [&](int a, double lo, double hi) {  // to where coordinate a lies in [lo, hi]
+    if (inv_d[a] == 0.0) {
+      if (o[a] < lo || o[a] > hi) t_lo = kInf;
+      return;
+    }
+    const double t0 = (lo - o[a]) * inv_d[a], t1 = (hi - o[a]) * inv_d[a];
+    t_lo = std::max(t_lo, std::min(t0, t1));
+    t_hi = std::min(t_hi, std::max(t0, t1));
+  };
+  clip(2, -kInf, max_height_m_);
+  for (int a = 0; a < 2; ++a)
+    clip(a, grid_min_m_[a], grid_min_m_[a] + cell_m_ * (a == 0 ? cells_x_ : cells_y_));
+  if (t_lo > t_hi) return;
   // 2D DDA over the cells the ray crosses, nearest first.
-  const Eigen::Vector2d start = o.head<2>() + t_lo * d.head<2>();
   int cell[2], step[2];
   double t_next[2], t_delta[2];
   const int dims[2] = {cells_x_, cells_y_};
   for (int a = 0; a < 2; ++a) {
-    cell[a] = std::clamp(static_cast<int>(std::floor((start[a] - grid_min_m_[a]) / cell_m_)), 0, dims[a] - 1);
-    if (d[a] > 1e-15) {
-      step[a] = 1;
-      t_delta[a] = cell_m_ / d[a];
-      t_next[a] = (grid_min_m_[a] + (cell[a] + 1) * cell_m_ - o[a]) / d[a];
-    } else if (d[a] < -1e-15) {
-      step[a] = -1;
-      t_delta[a] = -cell_m_ / d[a];
-      t_next[a] = (grid_min_m_[a] + cell[a] * cell_m_ - o[a]) / d[a];
-    } else {
-      step[a] = 0;
+    // Truncation is floor here: the start lies in the grid's box up to rounding.
+    const double start = o[a] + t_lo * d[a];
+    cell[a] = std::clamp(static_cast<int>((start - grid_min_m_[a]) / cell_m_), 0, dims[a] - 1);
+    step[a] = inv_d[a] > 0.0 ? 1 : inv_d[a] < 0.0 ? -1 : 0;
+    if (step[a] == 0) {
       t_delta[a] = t_next[a] = kInf;
+    } else {
+      t_delta[a] = cell_m_ * std::abs(inv_d[a]);
+      t_next[a] = (grid_min_m_[a] + (cell[a] + (step[a] > 0 ? 1 : 0)) * cell_m_ - o[a]) * inv_d[a];
     }
   }
-  // A tree spans several cells: test it once per ray (mailbox). Per thread, so const queries stay
-  // thread-safe; the stamp is unique per call, so forests can share the buffer.
+  // Cheap conservative rejects before the exact tests: the squared distance from a tree's axis to the ray's
+  // line in the xy plane against the square of the part's widest radius within the ray's reach. The margin
+  // (relative to the magnitudes involved, far above rounding) keeps grazing hits for the exact test.
+  const Eigen::Vector2d dxy = d.head<2>();
+  const double a_xy = dxy.squaredNorm();
+  const double inv_a_xy = a_xy > 0.0 ? 1.0 / a_xy : 0.0;
+  auto farFromAxis = [&](const Tree& tr, double radius_m) {
+    const Eigen::Vector2d oc = o.head<2>() - tr.position_m;
+    const double oc2 = oc.squaredNorm(), b = oc.dot(dxy);
+    const double r2 = radius_m * radius_m;
+    return oc2 - b * b * inv_a_xy > r2 + 1e-9 * (1.0 + oc2 + r2);
+  };
+  // A crown spans several cells: test it once per ray (mailbox). Per thread, so const queries stay
+  // thread-safe; the stamp is unique per call, so forests can share the buffer. Trunks span few cells and
+  // their reject is cheap, so they are simply tested again (the same hit, which does not replace itself).
   thread_local std::vector<std::uint64_t> tested;
   thread_local std::uint64_t stamp = 0;
   if (tested.size() < trees_.size()) tested.resize(trees_.size(), 0);
   ++stamp;
+  // The ray's heights inside a cell are widened by this margin against rounding in the cell's t range.
+  constexpr double kZMargin = 1e-6;
+  double t_in = t_lo;  // where the ray enters the current cell
   while (true) {
     const std::size_t c = static_cast<std::size_t>(cell[1]) * cells_x_ + cell[0];
-    for (std::uint32_t k = cell_start_[c]; k < cell_start_[c + 1]; ++k) {
-      const std::uint32_t i = cell_items_[k];
-      if (tested[i] == stamp) continue;
-      tested[i] = stamp;
-      if (std::optional<RayHit> h = hitTree(trees_[i], static_cast<int>(i), o, d, t_best);
-          h && (!best || h->t_m < best->t_m)) {
-        best = h, t_best = h->t_m;
-      }
-    }
     const int axis = t_next[0] < t_next[1] ? 0 : 1;
     const double t_exit = t_next[axis];
-    // Every point before t_best lies in a cell visited already: no nearer hit can follow.
-    if (t_exit >= t_best || t_exit > t_hi) break;
+    // The heights of the ray within this cell, as far as a hit can still matter.
+    const double t_out = std::min({t_exit, t_hi, best.t});
+    const double z_in = o.z() + t_in * d.z(), z_out = o.z() + t_out * d.z();
+    const double z_lo = std::min(z_in, z_out) - kZMargin, z_hi = std::max(z_in, z_out) + kZMargin;
+    const CellBounds& bounds = cell_bounds_[c];
+    if (z_lo <= bounds.trunk_top_m) {
+      for (std::uint32_t k = trunk_start_[c]; k < trunk_start_[c + 1]; ++k) {
+        const std::uint32_t i = trunk_items_[k];
+        const Tree& tr = trees_[i];
+        if (farFromAxis(tr, tr.trunk_radius_m)) continue;
+        if (const std::optional<Entry> e = trunkEntry(tr, o, d, best.t)) {
+          if (const PartHit h{e->t, static_cast<int>(i), false, e->from_a, e->inside}; h.before(best))
+            best = h;
+        }
+      }
+    }
+    if (z_hi >= bounds.crown_lo_m && z_lo <= bounds.crown_hi_m) {
+      for (std::uint32_t k = crown_start_[c]; k < crown_start_[c + 1]; ++k) {
+        const CrownItem& item = crown_items_[k];
+        // Out of this crown's heights here (and so are the rest of the cell's crowns when below its base);
+        // the ray may still meet it in another cell, so no mailbox mark.
+        if (z_hi < item.base_m) break;
+        if (z_lo > item.top_m) continue;
+        const std::uint32_t i = item.tree;
+        if (tested[i] == stamp) continue;
+        tested[i] = stamp;
+        const Tree& tr = trees_[i];
+        // The crown's radius is largest at the lowest height that the ray reaches in it before the best hit.
+        const double z_min = std::max(tr.crown_base_m, d.z() > 0.0 ? o.z() : o.z() + best.t * d.z());
+        if (farFromAxis(tr, item.slope * std::max(0.0, tr.height_m - z_min))) continue;
+        if (const std::optional<Entry> e = crownEntry(tr, item.slope, o, d, best.t)) {
+          if (const PartHit h{e->t, static_cast<int>(i), true, e->from_a, e->inside}; h.before(best))
+            best = h;
+        }
+      }
+    }
+    // Every point before best.t lies in a cell visited already: no nearer hit can follow.
+    if (t_exit >= best.t || t_exit > t_hi) break;
     cell[axis] += step[axis];
     if (cell[axis] < 0 || cell[axis] >= dims[axis]) break;
     t_next[axis] += t_delta[axis];
+    t_in = t_exit;
   }
-  return best;
+  result = best;
 }
 
 }  // namespace scrollgrid::sim

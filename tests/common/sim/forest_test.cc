@@ -349,5 +349,89 @@ TEST(ForestRaycast, MatchesSphereTracingAndTheBruteForceOverTrees) {
   EXPECT_GT(trunk_hits, 20);
 }
 
+// The index against testing every tree, hit for hit (distance, tree, kind and normal bit for bit), on rays
+// the generic test leaves out: from inside trunks and crowns, from above the crowns, steeply up and down,
+// along the ground, and in forests whose crowns are all above or below the rays, or narrower than trunks.
+// Returns the number of crown hits.
+int expectIndexMatchesBruteForce(const Forest& sut, std::uint64_t seed, double lo_m, double hi_m,
+                                 double z_lo_m, double z_hi_m, int rays) {
+  std::mt19937_64 rng = test::seededRng(seed);
+  std::uniform_real_distribution<double> uxy(lo_m, hi_m), uz(z_lo_m, z_hi_m), u01(0.0, 1.0);
+  std::normal_distribution<double> g(0.0, 1.0);
+  int hits = 0, inside = 0, crowns = 0;
+  for (int i = 0; i < rays; ++i) {
+    const Point3 o(uxy(rng), uxy(rng), uz(rng));
+    Point3 d(g(rng), g(rng), g(rng));
+    const double kind = u01(rng);
+    if (kind < 0.2)
+      d.z() = 0.0;  // level
+    else if (kind < 0.3)
+      d.head<2>() *= 0.01;  // steep
+    else if (kind < 0.35)
+      d = Point3(0.0, 0.0, d.z() < 0.0 ? -1.0 : 1.0);  // vertical
+    d.normalize();
+    const double max_t = u01(rng) < 0.5 ? 40.0 : 1e4;
+    const std::optional<RayHit> h = sut.raycastHit(o, d, max_t);
+    const std::optional<RayHit> brute = sut.raycastHitBruteForce(o, d, max_t);
+    const std::optional<double> t = sut.raycast(o, d, max_t);
+    EXPECT_EQ(h.has_value(), brute.has_value()) << "ray " << i;
+    EXPECT_EQ(h.has_value(), t.has_value()) << "ray " << i;
+    if (!h || !brute || !t) continue;
+    ++hits;
+    inside += h->t_m == 0.0;
+    crowns += h->kind == SurfaceKind::kCrown;
+    EXPECT_EQ(h->t_m, brute->t_m) << "ray " << i << " from " << o.transpose() << " along " << d.transpose();
+    EXPECT_EQ(*t, h->t_m) << "ray " << i;
+    EXPECT_EQ(h->tree, brute->tree) << "ray " << i;
+    EXPECT_EQ(h->kind, brute->kind) << "ray " << i;
+    EXPECT_EQ(h->normal, brute->normal) << "ray " << i;
+  }
+  EXPECT_GT(hits, rays / 3);  // the rest go to the sky
+  if (z_lo_m < 3.0) {
+    EXPECT_GT(inside, rays / 100);  // origins inside trees are part of the sample
+  }
+  return crowns;
+}
+
+TEST(ForestRaycast, IndexMatchesBruteForceFromAnywhere) {
+  ForestParams p;
+  p.side_m = 40.0;
+  p.density_per_m2 = 0.2;  // overlapping trees, so origins are often inside several
+  p.seed = 9;
+  const Forest sut = Forest::generate(p).value();
+  EXPECT_GT(expectIndexMatchesBruteForce(sut, 21, -5.0, 45.0, 0.0, 2.0, 3000), 300);    // flight heights
+  EXPECT_GT(expectIndexMatchesBruteForce(sut, 22, -5.0, 45.0, 2.0, 16.0, 3000), 300);   // in and above crowns
+  EXPECT_GT(expectIndexMatchesBruteForce(sut, 23, -20.0, 60.0, 0.0, 30.0, 2000), 100);  // and from outside
+}
+
+TEST(ForestRaycast, IndexMatchesBruteForceWithCrownsAboveBelowOrNarrow) {
+  std::mt19937_64 rng = test::seededRng(24);
+  std::uniform_real_distribution<double> pos(0.0, 30.0), u01(0.0, 1.0);
+  auto forest = [&](auto&& make) {
+    std::vector<Tree> trees;
+    for (int i = 0; i < 80; ++i) {
+      Tree t = handTree(pos(rng), pos(rng));
+      make(t);
+      trees.push_back(t);
+    }
+    return Forest(std::move(trees), 30.0);
+  };
+  // Every crown above the rays' heights.
+  const Forest high = forest([&](Tree& t) { t.crown_base_m = 6.0 + 2.0 * u01(rng); });
+  EXPECT_GT(expectIndexMatchesBruteForce(high, 25, -2.0, 32.0, 0.2, 5.0, 2000), 100);
+  // Low crowns and rays from above them, looking down on the forest.
+  const Forest low = forest([&](Tree& t) {
+    t.height_m = 3.0 + 2.0 * u01(rng);
+    t.crown_base_m = 0.5 * u01(rng);
+  });
+  EXPECT_GT(expectIndexMatchesBruteForce(low, 26, -2.0, 32.0, 0.5, 12.0, 2000), 100);
+  // Crowns narrower than the trunk or none at all.
+  const Forest thin = forest([&](Tree& t) {
+    t.trunk_radius_m = 0.5 + u01(rng);
+    t.crown_radius_m = u01(rng) < 0.5 ? 0.0 : 0.5 * t.trunk_radius_m;
+  });
+  expectIndexMatchesBruteForce(thin, 27, -2.0, 32.0, 0.0, 12.0, 2000);
+}
+
 }  // namespace
 }  // namespace scrollgrid::sim

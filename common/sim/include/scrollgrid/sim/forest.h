@@ -82,16 +82,35 @@ class Forest {
 
  private:
   void buildIndex();
+  // The first hit on a tree part along the ray that comes before best (initially the ground or nothing),
+  // found with the index; replaces best.
+  struct PartHit;
+  void nearestTreePart(const Point3& o, const Point3& d, PartHit& best) const;
 
   std::vector<Tree> trees_;
   double side_m_ = 50.0;
   double max_height_m_ = 0.0;
-  // Uniform 2D grid over the trees' bounding discs: cell (i, j) lists the trees whose disc overlaps it.
-  double cell_m_ = 2.0;
+  // Uniform 2D grid over the trees: cell (i, j) lists the trunks whose disc overlaps it and, separately, the
+  // crowns whose disc overlaps it with their height range, sorted by base, so that a ray skips the crowns out
+  // of its height range inside the cell (crowns are wide, and most rays at flight height pass below most of
+  // them).
+  struct CrownItem {
+    double base_m, top_m;  // the crown's height range [crown base, height]
+    double slope;          // crown radius / (height - crown base): the radius at z is slope (top - z)
+    std::uint32_t tree;
+  };
+  struct CellBounds {
+    double trunk_top_m;             // highest trunk of the cell, -inf without trunks
+    double crown_lo_m, crown_hi_m;  // lowest crown base and highest top of the cell, empty without crowns
+  };
+  double cell_m_ = 1.5;
   Eigen::Vector2d grid_min_m_{0.0, 0.0};
   int cells_x_ = 0, cells_y_ = 0;
-  std::vector<std::uint32_t> cell_start_;  // CSR: trees of cell c are cell_items_[cell_start_[c] .. [c + 1])
-  std::vector<std::uint32_t> cell_items_;
+  // CSR: the trunks of cell c are trunk_items_[trunk_start_[c] .. trunk_start_[c + 1]), the crowns likewise.
+  std::vector<std::uint32_t> trunk_start_, crown_start_;
+  std::vector<std::uint32_t> trunk_items_;
+  std::vector<CrownItem> crown_items_;
+  std::vector<CellBounds> cell_bounds_;
 };
 
 }  // namespace scrollgrid::sim

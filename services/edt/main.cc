@@ -1,6 +1,7 @@
 // scrollgrid_edt: map deltas and keyframes in, EDT updates (distances and change masks) out, at its own
 // rate (edt_node.h).
 
+#include <algorithm>
 #include <chrono>
 
 #include "edt_node.h"
@@ -113,7 +114,11 @@ int main(int argc, char** argv) {
       b.publishHealth(health, std::chrono::duration<double>(now - started).count());
     }
   });
-  spdlog::info("edt stopping: {} updates, {} gaps, {} keyframes", node.value().stats().updates,
-               node.value().stats().gaps, node.value().stats().keyframes);
+  const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  spdlog::info(
+      "edt stopping: {} updates ({:.1f} Hz, mean {:.2f} ms), {} gaps, {} mapper restarts, {} keyframes",
+      node.value().stats().updates, node.value().stats().updates / std::max(up_s, 1e-9),
+      edt_runs ? edt_ms_sum / edt_runs : 0.0, node.value().stats().gaps, node.value().stats().restarts,
+      node.value().stats().keyframes);
   return 0;
 }

@@ -1,5 +1,6 @@
 // scrollgrid_mapper: disparity images in, map deltas and keyframes out (mapper_node.h).
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -40,7 +41,8 @@ int main(int argc, char** argv) {
       if (Status s = node.value().restore(saved); !s) {
         spdlog::warn("ignoring the saved grid {}: {}", state_file, s.message());
       } else {
-        spdlog::info("restored the grid saved at {:.1f} s from {}", messages::toS(saved.header().stamp_ns()), state_file);
+        spdlog::info("restored the grid saved at {:.1f} s from {}", messages::toS(saved.header().stamp_ns()),
+                     state_file);
       }
     }
   }
@@ -115,6 +117,9 @@ int main(int argc, char** argv) {
       b.publishHealth(health, std::chrono::duration<double>(now - started).count());
     }
   }
-  spdlog::info("mapper stopping: {} images, {} invalid", node.value().stats().images, health.invalid);
+  const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  spdlog::info("mapper stopping: {} images ({:.1f} Hz), {} invalid, {} keyframes",
+               node.value().stats().images, node.value().stats().images / std::max(up_s, 1e-9),
+               health.invalid, node.value().stats().keyframes);
   return 0;
 }

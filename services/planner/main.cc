@@ -2,6 +2,7 @@
 // (planner_node.h). Any planner of flight::makePlanner; a user's own process can replace this one on the
 // same topics (docs/MESSAGES.md).
 
+#include <algorithm>
 #include <chrono>
 
 #include "planner_node.h"
@@ -99,7 +100,9 @@ int main(int argc, char** argv) {
       b.publishHealth(health, std::chrono::duration<double>(now - started).count());
     }
   }
-  spdlog::info("planner stopping: {} ticks, {} fallbacks", node.value().stats().ticks,
-               node.value().stats().fallbacks);
+  const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  spdlog::info("planner stopping: {} ticks ({:.2f} Hz, mean {:.2f} ms), {} fallbacks",
+               node.value().stats().ticks, node.value().stats().ticks / std::max(up_s, 1e-9),
+               ticks ? plan_ms_sum / ticks : 0.0, node.value().stats().fallbacks);
   return 0;
 }

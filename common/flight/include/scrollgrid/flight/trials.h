@@ -16,8 +16,8 @@ namespace scrollgrid::flight {
 
 struct TrialsConfig {
   std::vector<std::string> maps{"uniform64@0.15", "uniform64@0.3", "multires64x32L3@0.15"};
-  int forests = 10;
-  int trials = 3;  // start-goal lines per forest
+  int forests = 5;
+  int trials = 2;  // start-goal lines per forest
   std::vector<double> velocities_m_s{1.0, 1.5, 2.0, 2.5, 3.0};
   double density_per_m2 = 0.1;
   std::uint64_t seed = 1;

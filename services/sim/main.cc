@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "runtime/runtime.h"
+#include "scrollgrid/flight/flight.h"
 #include "scrollgrid/messages/codec.h"
 #include "sim_node.h"
 
@@ -36,11 +37,7 @@ void writeResults(const std::string& dir, const SimNode& node, const std::vector
   for (std::size_t k = 0; k < path.size(); ++k)
     p << k / rate_hz << ',' << path[k].x() << ',' << path[k].y() << ',' << path[k].z() << '\n';
   std::ofstream t(std::filesystem::path(dir) / "trees.csv");
-  t << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m\n";
-  for (const sim::Tree& tr : node.forest().trees()) {
-    t << tr.position_m.x() << ',' << tr.position_m.y() << ',' << tr.trunk_radius_m << ',' << tr.crown_base_m
-      << ',' << tr.crown_radius_m << ',' << tr.height_m << '\n';
-  }
+  flight::writeTreesCsv(t, node.forest());
 }
 
 }  // namespace

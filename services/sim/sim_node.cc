@@ -1,5 +1,6 @@
 #include "sim_node.h"
 
+#include "scrollgrid/flight/flight.h"
 #include "scrollgrid/messages/codec.h"
 #include "scrollgrid/sim/camera.h"
 
@@ -60,18 +61,8 @@ msg::Goal SimNode::goal(std::int64_t stamp_ns) const {
 
 sim::RunOutcome SimNode::advanceTo(double t_s) {
   const double yaw = mission_.headingRad();
-  const Eigen::Vector3d hover = mission_.start_m;
-  vehicle_->advanceTo(t_s, [&](double t) {
-    sim::ReferenceState ref;
-    ref.yaw_rad = yaw;
-    ref.position_m = hover;
-    if (executed_.empty()) return ref;
-    const planning::CommittedTrajectory::Sample s = executed_.sample(t);
-    ref.position_m = s.position_m;
-    ref.velocity_m_s = s.velocity_m_s;
-    ref.acceleration_m_s2 = s.acceleration_m_s2;
-    return ref;
-  });
+  vehicle_->advanceTo(
+      t_s, [&](double t) { return flight::controllerReference(executed_, mission_.start_m, yaw, t); });
   return monitor_->add(vehicle_->odometry());
 }
 

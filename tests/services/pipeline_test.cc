@@ -69,6 +69,29 @@ struct Pipeline {
   MapperNode mapper;
   EdtNode edt;
   PlannerNode planner;
+
+  // Camera frame k (20 Hz): the simulator and the mapper, then the EDT every second frame (10 Hz,
+  // coalescing two deltas) and the planner every tenth (2 Hz). lose_delta: the frame's map delta is lost
+  // on its way to the EDT, which then asks for a keyframe (the service's KeyframeRequest).
+  sim::RunOutcome step(int k, bool lose_delta = false) {
+    const sim::RunOutcome outcome = sim.advanceTo(k * 0.05);
+    EXPECT_TRUE(planner.onOdometry(wire(sim.odometry())).isOk());
+    Result<MapperOutput> out = mapper.onDisparity(wire(sim.renderDisparity()));
+    EXPECT_TRUE(out.isOk()) << out.status().message();
+    if (!out) return outcome;
+    if (!lose_delta) EXPECT_TRUE(edt.onDelta(wire(out.value().delta)).isOk());
+    if (edt.needsKeyframe()) mapper.requestKeyframe();
+    if (out.value().keyframe) EXPECT_TRUE(edt.onKeyframe(wire(*out.value().keyframe)).isOk());
+    if (k % 2 == 0) {
+      if (std::optional<msg::EdtUpdate> u = edt.update()) EXPECT_TRUE(planner.onEdtUpdate(wire(*u)).isOk());
+    }
+    if (k % 10 == 0) {
+      std::optional<msg::Trajectory> t = planner.tick();
+      EXPECT_TRUE(t.has_value());
+      if (t) EXPECT_TRUE(sim.onTrajectory(wire(*t)).isOk());
+    }
+    return outcome;
+  }
 };
 
 Pipeline makePipeline(const SimNodeConfig& world, const std::string& planner = "ewok") {
@@ -84,24 +107,7 @@ TEST(Pipeline, FliesToTheGoalWithTheEdtAtItsOwnRate) {
   ASSERT_TRUE(p.planner.onGoal(wire(p.sim.goal(1))).isOk());
   // Camera 20 Hz, EDT 10 Hz (coalescing two deltas), planner 2 Hz.
   sim::RunOutcome outcome = sim::RunOutcome::kInProgress;
-  for (int k = 0; outcome == sim::RunOutcome::kInProgress && k < 20 * 120; ++k) {
-    outcome = p.sim.advanceTo(k * 0.05);
-    ASSERT_TRUE(p.planner.onOdometry(wire(p.sim.odometry())).isOk());
-    Result<MapperOutput> out = p.mapper.onDisparity(wire(p.sim.renderDisparity()));
-    ASSERT_TRUE(out.isOk()) << out.status().message();
-    ASSERT_TRUE(p.edt.onDelta(wire(out.value().delta)).isOk());
-    if (out.value().keyframe && p.edt.needsKeyframe())
-      ASSERT_TRUE(p.edt.onKeyframe(wire(*out.value().keyframe)).isOk());
-    if (k % 2 == 0) {
-      if (std::optional<msg::EdtUpdate> u = p.edt.update())
-        ASSERT_TRUE(p.planner.onEdtUpdate(wire(*u)).isOk());
-    }
-    if (k % 10 == 0) {
-      std::optional<msg::Trajectory> t = p.planner.tick();
-      ASSERT_TRUE(t.has_value());
-      ASSERT_TRUE(p.sim.onTrajectory(wire(*t)).isOk());
-    }
-  }
+  for (int k = 0; outcome == sim::RunOutcome::kInProgress && k < 20 * 120; ++k) outcome = p.step(k);
   EXPECT_EQ(outcome, sim::RunOutcome::kSuccess) << sim::toString(outcome);
   EXPECT_EQ(p.edt.stats().gaps, 0u);
   EXPECT_EQ(p.edt.stats().invalid, 0u);
@@ -121,26 +127,9 @@ TEST(Pipeline, EdtResynchronisesAfterLostDeltas) {
   std::uint64_t last_gaps = 0;
   bool compared_after_resync = false;
   for (int k = 0; k < 20 * 12; ++k) {
-    p.sim.advanceTo(k * 0.05);
-    ASSERT_TRUE(p.planner.onOdometry(wire(p.sim.odometry())).isOk());
-    Result<MapperOutput> out = p.mapper.onDisparity(wire(p.sim.renderDisparity()));
-    ASSERT_TRUE(out.isOk());
     const bool lose = k > 20 && k < 140 && drop(rng);  // 30 % of deltas lost for 6 s
-    if (lose) {
-      ++dropped;
-    } else {
-      ASSERT_TRUE(p.edt.onDelta(wire(out.value().delta)).isOk());
-    }
-    if (p.edt.needsKeyframe()) p.mapper.requestKeyframe();  // the service sends a KeyframeRequest
-    if (out.value().keyframe) ASSERT_TRUE(p.edt.onKeyframe(wire(*out.value().keyframe)).isOk());
-    if (k % 2 == 0) {
-      if (std::optional<msg::EdtUpdate> u = p.edt.update())
-        ASSERT_TRUE(p.planner.onEdtUpdate(wire(*u)).isOk());
-    }
-    if (k % 10 == 0) {
-      if (std::optional<msg::Trajectory> t = p.planner.tick())
-        ASSERT_TRUE(p.sim.onTrajectory(wire(*t)).isOk());
-    }
+    dropped += lose ? 1 : 0;
+    p.step(k, lose);
     // In sync again after gaps: the mirror and the distances equal the mapper's.
     if (k >= 140 && !p.edt.needsKeyframe() && p.edt.stats().gaps > last_gaps) {
       (void)p.edt.update();
@@ -167,20 +156,7 @@ TEST(Pipeline, EdtFollowsARestartedMapper) {
       c.epoch = 2;
       p.mapper = MapperNode::create(c).value();
     }
-    p.sim.advanceTo(k * 0.05);
-    ASSERT_TRUE(p.planner.onOdometry(wire(p.sim.odometry())).isOk());
-    Result<MapperOutput> out = p.mapper.onDisparity(wire(p.sim.renderDisparity()));
-    ASSERT_TRUE(out.isOk());
-    ASSERT_TRUE(p.edt.onDelta(wire(out.value().delta)).isOk());
-    if (out.value().keyframe) ASSERT_TRUE(p.edt.onKeyframe(wire(*out.value().keyframe)).isOk());
-    if (k % 2 == 0) {
-      if (std::optional<msg::EdtUpdate> u = p.edt.update())
-        ASSERT_TRUE(p.planner.onEdtUpdate(wire(*u)).isOk());
-    }
-    if (k % 10 == 0) {
-      if (std::optional<msg::Trajectory> t = p.planner.tick())
-        ASSERT_TRUE(p.sim.onTrajectory(wire(*t)).isOk());
-    }
+    p.step(k);
   }
   EXPECT_EQ(p.edt.stats().restarts, 1u);
   ASSERT_FALSE(p.edt.needsKeyframe());

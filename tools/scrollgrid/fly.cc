@@ -123,9 +123,10 @@ int runFly(FlyOptions& o) {
               3.0 * r.mission.distanceM() / c.max_velocity_m_s + 10.0);
   std::printf("path %.1f m, min clearance to trees %.2f m (robot radius %.2f m), squared jerk %.1f m^2/s^5\n",
               m.path_length_m, m.min_tree_clearance_m, c.monitor.robot_radius_m, r.squared_jerk_m2_s5);
-  std::printf("replanning ticks %d, braking fallbacks %d, re-initialisations %d; tracking error mean %.3f m, max "
-              "%.3f m\n",
-              r.ticks, r.fallback_ticks, r.resets, r.mean_tracking_error_m, r.max_tracking_error_m);
+  std::printf(
+      "replanning ticks %d, braking fallbacks %d, re-initialisations %d; tracking error mean %.3f m, max "
+      "%.3f m\n",
+      r.ticks, r.fallback_ticks, r.resets, r.mean_tracking_error_m, r.max_tracking_error_m);
   std::printf(
       "mean ms per step: scroll %.3f, occupancy %.3f (per frame, %d frames), EDT %.3f, planning %.3f "
       "(per tick)\n",
@@ -152,24 +153,23 @@ int runFly(FlyOptions& o) {
   }
   std::ofstream ticks_csv(fs::path(o.out) / "ticks.csv");
   ticks_csv << "time_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,field_distance_m,true_clearance_m,fallback,"
-               "planned_clearance_m,cost_smoothness,cost_endpoint,cost_collision,cost_limits,evaluations,plan_end_x_m,"
+               "planned_clearance_m,cost_smoothness,cost_endpoint,cost_collision,cost_limits,evaluations,"
+               "plan_end_x_m,"
                "plan_end_y_m,plan_end_z_m\n";
   for (const flight::TickRecord& k : r.tick_log) {
-    ticks_csv << k.time_s << ',' << k.position_m.x() << ',' << k.position_m.y() << ',' << k.position_m.z() << ','
-              << k.velocity_m_s.x() << ',' << k.velocity_m_s.y() << ',' << k.velocity_m_s.z() << ','
-              << k.field_distance_m << ',' << k.true_clearance_m << ',' << planning::fallbackReasonName(k.fallback)
-              << ',' << k.planned_clearance_m << ',' << k.cost.smoothness << ',' << k.cost.endpoint << ','
-              << k.cost.collision << ',' << k.cost.limits << ',' << k.evaluations << ',' << k.plan_end_m.x() << ','
-              << k.plan_end_m.y() << ',' << k.plan_end_m.z() << '\n';
+    ticks_csv << k.time_s << ',' << k.position_m.x() << ',' << k.position_m.y() << ',' << k.position_m.z()
+              << ',' << k.velocity_m_s.x() << ',' << k.velocity_m_s.y() << ',' << k.velocity_m_s.z() << ','
+              << k.field_distance_m << ',' << k.true_clearance_m << ','
+              << planning::fallbackReasonName(k.fallback) << ',' << k.planned_clearance_m << ','
+              << k.cost.smoothness << ',' << k.cost.endpoint << ',' << k.cost.collision << ','
+              << k.cost.limits << ',' << k.evaluations << ',' << k.plan_end_m.x() << ',' << k.plan_end_m.y()
+              << ',' << k.plan_end_m.z() << '\n';
   }
-  trees_csv << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m\n";
-  for (const sim::Tree& t : forest.value().trees()) {
-    trees_csv << t.position_m.x() << ',' << t.position_m.y() << ',' << t.trunk_radius_m << ','
-              << t.crown_base_m << ',' << t.crown_radius_m << ',' << t.height_m << '\n';
-  }
+  flight::writeTreesCsv(trees_csv, forest.value());
+
   json << "{\"map\": \"" << c.map << "\", \"planner\": \"" << c.planner
-       << "\", \"max_velocity_m_s\": " << c.max_velocity_m_s << ", \"altitude_m\": " << c.mission.altitude_m << ", \"outcome\": \""
-       << sim::toString(m.outcome) << "\", \"time_s\": " << m.outcome_time_s
+       << "\", \"max_velocity_m_s\": " << c.max_velocity_m_s << ", \"altitude_m\": " << c.mission.altitude_m
+       << ", \"outcome\": \"" << sim::toString(m.outcome) << "\", \"time_s\": " << m.outcome_time_s
        << ", \"path_length_m\": " << m.path_length_m
        << ", \"min_tree_clearance_m\": " << m.min_tree_clearance_m
        << ", \"squared_jerk_m2_s5\": " << r.squared_jerk_m2_s5 << ", \"ticks\": " << r.ticks

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <cmath>
 #include <optional>
+#include <ostream>
 #include <utility>
 
 #include "scrollgrid/edt/multires_edt.h"
@@ -38,6 +39,27 @@ GridExtent extentOf(const grid::Geometry& geo, double time_s) {
 }
 
 }  // namespace
+
+sim::ReferenceState controllerReference(const planning::CommittedTrajectory& committed,
+                                        const Eigen::Vector3d& hover_m, double yaw_rad, double t_s) {
+  sim::ReferenceState ref;
+  ref.yaw_rad = yaw_rad;
+  ref.position_m = hover_m;
+  if (committed.empty()) return ref;
+  const planning::CommittedTrajectory::Sample s = committed.sample(t_s);
+  ref.position_m = s.position_m;
+  ref.velocity_m_s = s.velocity_m_s;
+  ref.acceleration_m_s2 = s.acceleration_m_s2;
+  return ref;
+}
+
+void writeTreesCsv(std::ostream& out, const sim::Forest& forest) {
+  out << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m\n";
+  for (const sim::Tree& t : forest.trees()) {
+    out << t.position_m.x() << ',' << t.position_m.y() << ',' << t.trunk_radius_m << ',' << t.crown_base_m
+        << ',' << t.crown_radius_m << ',' << t.height_m << '\n';
+  }
+}
 
 Result<std::unique_ptr<planning::Planner>> makePlanner(const std::string& name, double max_velocity_m_s,
                                                        bool deterministic) {
@@ -130,17 +152,8 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
   FlightResult out;
   out.mission = m;
   planning::CommittedTrajectory executed;
-  // Hover at the start until the first plan is committed.
   const sim::ReferenceTrajectory follow = [&](double t_s) {
-    sim::ReferenceState ref;
-    ref.yaw_rad = yaw;
-    ref.position_m = m.start_m;
-    if (executed.empty()) return ref;
-    const planning::CommittedTrajectory::Sample s = executed.sample(t_s);
-    ref.position_m = s.position_m;
-    ref.velocity_m_s = s.velocity_m_s;
-    ref.acceleration_m_s2 = s.acceleration_m_s2;
-    return ref;
+    return controllerReference(executed, m.start_m, yaw, t_s);
   };
   // A plan waiting for its compute time to pass (delay_plans).
   std::optional<std::pair<double, planning::TickReport>> pending;

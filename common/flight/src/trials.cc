@@ -203,11 +203,7 @@ Status writeTrials(const std::string& dir, const TrialsConfig& config, const std
     Result<sim::Forest> forest = sim::Forest::generate(fp);
     if (!forest) return forest.status();
     std::ofstream trees(fs::path(dir) / "forests" / ("forest_" + std::to_string(f) + ".csv"));
-    trees << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m\n";
-    for (const sim::Tree& t : forest.value().trees()) {
-      trees << t.position_m.x() << ',' << t.position_m.y() << ',' << t.trunk_radius_m << ',' << t.crown_base_m
-            << ',' << t.crown_radius_m << ',' << t.height_m << '\n';
-    }
+    writeTreesCsv(trees, forest.value());
   }
 
   std::ofstream json(fs::path(dir) / "summary.json");

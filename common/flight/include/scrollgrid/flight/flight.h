@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include <Eigen/Core>
 
 #include "scrollgrid/base/status.h"
+#include "scrollgrid/planning/committed_trajectory.h"
 #include "scrollgrid/planning/planner.h"
 #include "scrollgrid/sim/disparity_source.h"
 #include "scrollgrid/sim/forest.h"
@@ -108,6 +110,14 @@ struct FlightResult {
 
   bool success() const { return run.outcome == sim::RunOutcome::kSuccess; }
 };
+
+// What the vehicle's controller follows at t: the committed spline, or hovering at hover_m before anything
+// is committed; yaw fixed (the mission's heading).
+sim::ReferenceState controllerReference(const planning::CommittedTrajectory& committed,
+                                        const Eigen::Vector3d& hover_m, double yaw_rad, double t_s);
+
+// The trees as CSV (x_m, y_m, trunk_radius_m, crown_base_m, crown_radius_m, height_m), for plots.
+void writeTreesCsv(std::ostream& out, const sim::Forest& forest);
 
 // Called after every replanning tick with the simulated time (progress display).
 using FlightProgress = std::function<void(double time_s, const FlightResult& so_far)>;

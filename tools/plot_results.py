@@ -98,7 +98,8 @@ def plot_trials(directory, figdir):
     ax.set_ylim(0, 1.05)
     ax.grid(alpha=0.3)
     ax.legend()
-    ax.set_title("Success fraction (%s runs per point)" % summary["config"].get("forests", "?"))
+    per_point = {v["runs"] for m in maps for v in summary["maps"][m]["by_velocity"].values()}
+    ax.set_title("Success fraction (%s runs per point)" % "/".join(str(n) for n in sorted(per_point)))
     fig.savefig(os.path.join(figdir, "success.png"), dpi=110, bbox_inches="tight")
     plt.close(fig)
 

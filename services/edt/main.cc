@@ -93,10 +93,15 @@ int main(int argc, char** argv) {
       ++edt_runs;
       std::string bytes(reinterpret_cast<const char*>(u->distances_m().data()),
                         u->distances_m_size() * sizeof(float));
+      msg::BulkRef ref;
       Result<bool> moved =
           b.putBulk(topics::kEdtUpdate, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()},
-                    bytes.size(), u->mutable_bulk());
-      if (moved && moved.value()) u->clear_distances_m();
+                    bytes.size(), &ref);
+      if (!moved) spdlog::warn("distances sent inline: {}", moved.status().message());
+      if (moved && moved.value()) {
+        *u->mutable_bulk() = ref;
+        u->clear_distances_m();
+      }
       (void)b.publish(updates, *u);
     }
     if (now - last_health >= std::chrono::seconds(1)) {

@@ -99,10 +99,15 @@ int main(int argc, char** argv) {
           if (k.SerializeToOstream(&f) && f.flush()) std::filesystem::rename(tmp, state_file);
         }
         const std::string& cells = k.cells();
+        msg::BulkRef ref;
         Result<bool> moved = b.putBulk(topics::kMapKeyframe,
                                        {reinterpret_cast<const std::uint8_t*>(cells.data()), cells.size()},
-                                       cells.size(), k.mutable_bulk());
-        if (moved && moved.value()) k.clear_cells();
+                                       cells.size(), &ref);
+        if (!moved) spdlog::warn("keyframe sent inline: {}", moved.status().message());
+        if (moved && moved.value()) {
+          *k.mutable_bulk() = ref;
+          k.clear_cells();
+        }
         (void)b.publish(keyframes, k);
       }
     }

@@ -72,8 +72,8 @@ class Bus {
 
   // Publishes a serialized message.
   Status publish(transport::Writer& writer, const google::protobuf::Message& message);
-  // Moves `bytes` through the topic's ring when shared memory is on (fills *ref), else leaves them for
-  // the caller to put inline (returns false).
+  // Moves `bytes` through the topic's ring when shared memory is on (fills *ref, returns true); false
+  // when it is off, and an error when the ring fails: the caller then sends the bytes inline.
   Result<bool> putBulk(const std::string& topic, std::span<const std::uint8_t> bytes,
                        std::uint64_t slot_bytes, msg::BulkRef* ref);
   // Reads a BulkRef's payload.

@@ -122,10 +122,15 @@ int main(int argc, char** argv) {
     (void)b.publish(odometry, node.value().odometry());
     msg::Disparity d = node.value().renderDisparity();
     const auto& px = d.disparity_px();
+    msg::BulkRef ref;
     Result<bool> moved = b.putBulk(
         topics::kDisparity, {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
-        px.size() * sizeof(float), d.mutable_bulk());
-    if (moved && moved.value()) d.clear_disparity_px();
+        px.size() * sizeof(float), &ref);
+    if (!moved) spdlog::warn("disparity sent inline: {}", moved.status().message());
+    if (moved && moved.value()) {
+      *d.mutable_bulk() = ref;
+      d.clear_disparity_px();
+    }
     (void)b.publish(disparity, d);
     const auto now = std::chrono::steady_clock::now();
     if (now - last_health >= std::chrono::seconds(1)) {

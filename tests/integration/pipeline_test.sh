@@ -2,7 +2,7 @@
 # Integration test: the pipeline under supervisord on loopback, in a DDS domain of its own, flies a small
 # forest to the goal while every service is killed with SIGKILL once (the supervisor restarts it and it
 # rejoins) and the planner is swapped for the guided one; then everything stops and no shared-memory
-# segment is left. Usage: pipeline_test.sh BUILD/bin/scrollgrid-sim
+# segment is left. A second flight runs without shared memory (everything over DDS). Usage: pipeline_test.sh BUILD/bin/scrollgrid-sim
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
 export SCROLLGRID_BUILD_DIR=$(realpath --relative-to="$PWD" "$(dirname "$(dirname "$1")")")
@@ -34,5 +34,12 @@ grep -q '"outcome": "success"' "$SCROLLGRID_RUN_DIR/flight/summary.json" || fail
 grep -q "resynchronised from keyframe" "$SCROLLGRID_RUN_DIR/edt.log" || fail "the EDT never resynchronised"
 grep -q "shared-memory segments left: 0" "$out" || fail "shared memory left behind"
 ls /dev/shm | grep -q "^scrollgrid\.$SCROLLGRID_DOMAIN\." && fail "shared memory left behind"
+rm -rf "$SCROLLGRID_RUN_DIR"
+
+echo "== without shared memory"
+SCROLLGRID_SHM=0 tools/pipeline.sh --no-build --side 20 --density 0.03 --seed 2 > "$out" 2>&1 || fail "tools/pipeline.sh failed"
+tail -n 8 "$out"
+grep -q '"outcome": "success"' "$SCROLLGRID_RUN_DIR/flight/summary.json" || fail "the flight without shared memory did not reach the goal"
+ls /dev/shm | grep -q "^scrollgrid\.$SCROLLGRID_DOMAIN\." && fail "shared memory used although turned off"
 rm -rf "$SCROLLGRID_RUN_DIR" "$out"
 echo "PASS"

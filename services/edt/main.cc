@@ -20,15 +20,13 @@ int main(int argc, char** argv) {
   app.add_option("--map", config.map, "Map spec (key[@cell_m])");
   app.add_option("--rate", rate_hz, "EDT runs per second")->check(CLI::Range(0.1, 100.0));
   CLI11_PARSE(app, argc, argv);
-  setupLogging("edt", common.log_level);
-  Result<YAML::Node> yaml = loadYaml(common.config_path);
-  if (!yaml) return spdlog::error("{}", yaml.status().message()), 2;
-  const YAML::Node section = yaml.value()["edt"];
-  for (Status s : {app.count("--map") ? Status::ok() : readKey(section, "map", &config.map),
-                   app.count("--rate") ? Status::ok() : readKey(section, "rate_hz", &rate_hz),
-                   readKey(section, "truncation_m", &config.truncation_m)}) {
-    if (!s) return spdlog::error("{}", s.message()), 2;
-  }
+  Result<ConfigSection> cfg = ConfigSection::load(app, "edt", common);
+  if (!cfg) return spdlog::error("{}", cfg.status().message()), 2;
+  cfg.value()
+      .read("map", &config.map, "--map")
+      .read("rate_hz", &rate_hz, "--rate")
+      .read("truncation_m", &config.truncation_m);
+  if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   Result<EdtNode> node = EdtNode::create(config);
   if (!node) return spdlog::error("{}", node.status().message()), 2;
   Result<std::unique_ptr<Bus>> bus = Bus::create("edt", common);

@@ -22,15 +22,10 @@ int main(int argc, char** argv) {
   app.add_option("--state-file", state_file,
                  "Where the grid is saved with every keyframe and restored from on start (empty: not kept)");
   CLI11_PARSE(app, argc, argv);
-  setupLogging("mapper", common.log_level);
-  Result<YAML::Node> yaml = loadYaml(common.config_path);
-  if (!yaml) return spdlog::error("{}", yaml.status().message()), 2;
-  const YAML::Node section = yaml.value()["mapper"];
-  // The file fills what the command line did not give.
-  for (Status s : {app.count("--map") ? Status::ok() : readKey(section, "map", &config.map),
-                   readKey(section, "keyframe_every", &config.keyframe_every)}) {
-    if (!s) return spdlog::error("{}", s.message()), 2;
-  }
+  Result<ConfigSection> cfg = ConfigSection::load(app, "mapper", common);
+  if (!cfg) return spdlog::error("{}", cfg.status().message()), 2;
+  cfg.value().read("map", &config.map, "--map").read("keyframe_every", &config.keyframe_every);
+  if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   config.epoch = static_cast<std::uint64_t>(transport::nowNs());
   Result<MapperNode> node = MapperNode::create(config);
   if (!node) return spdlog::error("{}", node.status().message()), 2;

@@ -22,15 +22,13 @@ int main(int argc, char** argv) {
   app.add_option("--map", config.map, "Map spec of the EDT service (key[@cell_m])");
   app.add_option("--rate", rate_hz, "Replanning ticks per second")->check(CLI::Range(0.1, 50.0));
   CLI11_PARSE(app, argc, argv);
-  setupLogging("planner", common.log_level);
-  Result<YAML::Node> yaml = loadYaml(common.config_path);
-  if (!yaml) return spdlog::error("{}", yaml.status().message()), 2;
-  const YAML::Node section = yaml.value()["planner"];
-  for (Status s : {app.count("--planner") ? Status::ok() : readKey(section, "planner", &config.planner),
-                   app.count("--map") ? Status::ok() : readKey(section, "map", &config.map),
-                   app.count("--rate") ? Status::ok() : readKey(section, "rate_hz", &rate_hz)}) {
-    if (!s) return spdlog::error("{}", s.message()), 2;
-  }
+  Result<ConfigSection> cfg = ConfigSection::load(app, "planner", common);
+  if (!cfg) return spdlog::error("{}", cfg.status().message()), 2;
+  cfg.value()
+      .read("planner", &config.planner, "--planner")
+      .read("map", &config.map, "--map")
+      .read("rate_hz", &rate_hz, "--rate");
+  if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   Result<PlannerNode> node = PlannerNode::create(config);
   if (!node) return spdlog::error("{}", node.status().message()), 2;
   Result<std::unique_ptr<Bus>> bus = Bus::create("planner", common);

@@ -52,6 +52,14 @@ void setupLogging(const std::string& process, const std::string& level) {
   spdlog::set_level(spdlog::level::from_str(level));
 }
 
+Result<ConfigSection> ConfigSection::load(const CLI::App& app, const std::string& process,
+                                          const CommonOptions& common) {
+  setupLogging(process, common.log_level);
+  Result<YAML::Node> yaml = loadYaml(common.config_path);
+  if (!yaml) return yaml.status();
+  return ConfigSection(app, yaml.value()[process]);
+}
+
 Result<std::unique_ptr<Bus>> Bus::create(const std::string& process, const CommonOptions& options) {
   Result<transport::Participant> p = transport::Participant::create(options.domain);
   if (!p) return p.status();

@@ -54,6 +54,28 @@ Status readKey(const YAML::Node& node, const std::string& key, T* out) {
 
 void setupLogging(const std::string& process, const std::string& level);
 
+// A service's section of the YAML file, read for the keys whose option the command line did not give
+// (the command line wins). The first error is kept.
+class ConfigSection {
+ public:
+  // Sets up logging for `process`, then loads its section of common.config_path (empty path: none).
+  static Result<ConfigSection> load(const CLI::App& app, const std::string& process,
+                                    const CommonOptions& common);
+  // Reads key into *out, unless `flag` (e.g. "--map") was given on the command line.
+  template <class T>
+  ConfigSection& read(const std::string& key, T* out, const char* flag = nullptr) {
+    if (status_.isOk() && (flag == nullptr || app_->count(flag) == 0)) status_ = readKey(section_, key, out);
+    return *this;
+  }
+  const Status& status() const { return status_; }
+
+ private:
+  ConfigSection(const CLI::App& app, YAML::Node section) : app_(&app), section_(std::move(section)) {}
+  const CLI::App* app_;
+  YAML::Node section_;
+  Status status_;
+};
+
 // Counters published in the health message and logged once per period.
 struct Health {
   std::uint64_t received = 0, dropped = 0, invalid = 0;

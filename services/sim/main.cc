@@ -60,20 +60,16 @@ int main(int argc, char** argv) {
   app.add_option("--rate", rate_hz, "Camera rate, Hz")->check(CLI::Range(1.0, 100.0));
   app.add_option("--out", out, "Where the flight's summary goes");
   CLI11_PARSE(app, argc, argv);
-  setupLogging("sim", common.log_level);
-  Result<YAML::Node> yaml = loadYaml(common.config_path);
-  if (!yaml) return spdlog::error("{}", yaml.status().message()), 2;
-  const YAML::Node section = yaml.value()["sim"];
-  for (Status s :
-       {app.count("--seed") ? Status::ok() : readKey(section, "seed", &config.forest.seed),
-        app.count("--density") ? Status::ok() : readKey(section, "density", &config.forest.density_per_m2),
-        app.count("--side") ? Status::ok() : readKey(section, "side_m", &config.forest.side_m),
-        app.count("--velocity") ? Status::ok()
-                                : readKey(section, "max_velocity_m_s", &config.max_velocity_m_s),
-        app.count("--camera") ? Status::ok() : readKey(section, "camera", &camera),
-        app.count("--rate") ? Status::ok() : readKey(section, "rate_hz", &rate_hz)}) {
-    if (!s) return spdlog::error("{}", s.message()), 2;
-  }
+  Result<ConfigSection> cfg = ConfigSection::load(app, "sim", common);
+  if (!cfg) return spdlog::error("{}", cfg.status().message()), 2;
+  cfg.value()
+      .read("seed", &config.forest.seed, "--seed")
+      .read("density", &config.forest.density_per_m2, "--density")
+      .read("side_m", &config.forest.side_m, "--side")
+      .read("max_velocity_m_s", &config.max_velocity_m_s, "--velocity")
+      .read("camera", &camera, "--camera")
+      .read("rate_hz", &rate_hz, "--rate");
+  if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   Result<sim::DisparityMode> mode = sim::parseDisparityMode(camera);
   if (!mode) return spdlog::error("{}", mode.status().message()), 2;
   config.camera.mode = mode.value();

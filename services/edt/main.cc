@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <span>
 
 #include "edt_node.h"
 #include "runtime/runtime.h"
@@ -89,12 +90,11 @@ int main(int argc, char** argv) {
     if (std::optional<msg::EdtUpdate> u = node.value().update()) {
       edt_ms_sum += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       ++edt_runs;
-      std::string bytes(reinterpret_cast<const char*>(u->distances_m().data()),
-                        u->distances_m_size() * sizeof(float));
+      const std::span<const std::uint8_t> bytes{
+          reinterpret_cast<const std::uint8_t*>(u->distances_m().data()),
+          u->distances_m_size() * sizeof(float)};
       msg::BulkRef ref;
-      Result<bool> moved =
-          b.putBulk(topics::kEdtUpdate, {reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()},
-                    bytes.size(), &ref);
+      Result<bool> moved = b.putBulk(topics::kEdtUpdate, bytes, bytes.size(), &ref);
       if (!moved) spdlog::warn("distances sent inline: {}", moved.status().message());
       if (moved && moved.value()) {
         *u->mutable_bulk() = ref;

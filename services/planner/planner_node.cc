@@ -48,19 +48,20 @@ Status PlannerNode::onEdtUpdate(const msg::EdtUpdate& message, const std::vector
 Status PlannerNode::onOdometry(const msg::Odometry& message) {
   Result<sim::Odometry> o = messages::fromProto(message);
   if (!o) return fail(o.status());
-  if (odometry_ && message.header().stamp_ns() < odometry_->header().stamp_ns()) {
+  if (odometry_ && o.value().time_s < odometry_->time_s) {
     return fail(Status::invalid("planner: odometry older than the last one"));
   }
-  odometry_ = message;
+  odometry_ = o.value();
+  odometry_stamp_ns_ = message.header().stamp_ns();
   ++stats_.odometry;
   return Status::ok();
 }
 
 Status PlannerNode::onGoal(const msg::Goal& message) {
-  if (Status s = messages::validateHeader(message.header()); !s) return fail(s);
-  const auto v = [](const msg::Vector3& p) { return Eigen::Vector3d(p.x(), p.y(), p.z()); };
+  Result<messages::GoalData> g = messages::fromProto(message);
+  if (!g) return fail(g.status());
   Result<planning::LineReference> r = planning::LineReference::create(
-      v(message.start_m()), v(message.goal_m()), message.speed_m_s(), messages::toS(message.start_time_ns()));
+      g.value().start_m, g.value().goal_m, g.value().speed_m_s, g.value().start_time_s);
   if (!r) return fail(r.status());
   reference_ = r.value();
   return Status::ok();
@@ -68,8 +69,7 @@ Status PlannerNode::onGoal(const msg::Goal& message) {
 
 std::optional<msg::Trajectory> PlannerNode::tick() {
   if (!odometry_ || !reference_) return std::nullopt;
-  const sim::Odometry o = messages::fromProto(*odometry_).value();
-  const planning::VehicleState state{o.time_s, o.position_m, o.velocity_m_s};
+  const planning::VehicleState state{odometry_->time_s, odometry_->position_m, odometry_->velocity_m_s};
   Result<planning::TickReport> r = planner_->tick(state, view_, *reference_);
   if (!r) {
     (void)fail(r.status());
@@ -89,7 +89,7 @@ std::optional<msg::Trajectory> PlannerNode::tick() {
   t.fallback = stats_.last_fallback;
   t.planned_clearance_m = rep.planned_min_clearance_m;
   msg::Trajectory out;
-  messages::fillHeader(out.mutable_header(), odometry_->header().stamp_ns(), ++seq_, "world", "planner");
+  messages::fillHeader(out.mutable_header(), odometry_stamp_ns_, ++seq_, "world", "planner");
   messages::toProto(t, &out);
   return out;
 }

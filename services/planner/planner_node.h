@@ -13,6 +13,7 @@
 #include "scrollgrid/messages.pb.h"
 #include "scrollgrid/planning/planner.h"
 #include "scrollgrid/planning/reference.h"
+#include "scrollgrid/sim/vehicle.h"
 
 namespace scrollgrid::services {
 
@@ -54,7 +55,8 @@ class PlannerNode {
   std::unique_ptr<planning::Planner> planner_;
   std::unique_ptr<edt::MultiresEdt> field_;  // distances only (importState); stable for view_
   flight::EdtField view_;
-  std::optional<msg::Odometry> odometry_;
+  std::optional<sim::Odometry> odometry_;  // the latest, decoded
+  std::int64_t odometry_stamp_ns_ = 0;
   std::optional<planning::LineReference> reference_;
   std::uint64_t seq_ = 0;
   PlannerNodeStats stats_;

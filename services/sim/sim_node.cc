@@ -46,16 +46,10 @@ Result<SimNode> SimNode::create(const SimNodeConfig& config) {
 msg::Goal SimNode::goal(std::int64_t stamp_ns) const {
   msg::Goal g;
   messages::fillHeader(g.mutable_header(), stamp_ns, 1, "world", "sim");
-  const auto set = [](const Eigen::Vector3d& p, msg::Vector3* out) {
-    out->set_x(p.x());
-    out->set_y(p.y());
-    out->set_z(p.z());
-  };
-  set(mission_.start_m, g.mutable_start_m());
-  set(mission_.goal_m, g.mutable_goal_m());
-  g.set_speed_m_s(config_.reference_speed_fraction * config_.max_velocity_m_s);
-  g.set_max_velocity_m_s(config_.max_velocity_m_s);
-  g.set_start_time_ns(0);
+  messages::toProto(messages::GoalData{mission_.start_m, mission_.goal_m,
+                                       config_.reference_speed_fraction * config_.max_velocity_m_s,
+                                       config_.max_velocity_m_s, 0.0},
+                    &g);
   return g;
 }
 

@@ -364,6 +364,27 @@ Result<EdtFrame> fromProto(const msg::EdtUpdate& m, const std::vector<std::uint8
   return f;
 }
 
+void toProto(const GoalData& g, msg::Goal* out) {
+  toProto(g.start_m, out->mutable_start_m());
+  toProto(g.goal_m, out->mutable_goal_m());
+  out->set_speed_m_s(g.speed_m_s);
+  out->set_max_velocity_m_s(g.max_velocity_m_s);
+  out->set_start_time_ns(toNs(g.start_time_s));
+}
+
+Result<GoalData> fromProto(const msg::Goal& m) {
+  if (Status s = validateHeader(m.header()); !s) return s;
+  if (!m.has_start_m() || !m.has_goal_m() || !finite(m.start_m()) || !finite(m.goal_m())) {
+    return Status::invalid("goal: finite start and goal required");
+  }
+  const auto speed = [](double v) { return std::isfinite(v) && v > 0.0 && v <= 20.0; };
+  if (!speed(m.speed_m_s()) || !speed(m.max_velocity_m_s())) {
+    return Status::invalid("goal: reference speed and maximum velocity must be in (0, 20] m/s");
+  }
+  return GoalData{fromProto(m.start_m()), fromProto(m.goal_m()), m.speed_m_s(), m.max_velocity_m_s(),
+                  toS(m.start_time_ns())};
+}
+
 void toProto(const TrajectoryUpdate& t, msg::Trajectory* out) {
   out->set_planner(t.planner);
   out->set_order(static_cast<std::uint32_t>(t.order));

@@ -18,6 +18,13 @@ namespace {
 const grid::GridConfig kConfig = occupancy::findThesisGrid("multires64x32L3")->options.grid;
 
 template <class M>
+M wireCopy(const M& m) {
+  M out;
+  EXPECT_TRUE(out.ParseFromString(m.SerializeAsString()));
+  return out;
+}
+
+template <class M>
 void stamp(M* m, const char* frame = "world") {
   fillHeader(m->mutable_header(), 123456789, 7, frame, "test");
 }
@@ -223,6 +230,30 @@ TEST(Codec, TrajectoryAndOdometryRoundTripAndRejectBadValues) {
   EXPECT_DOUBLE_EQ(ob.value().time_s, 4.0);
   om.mutable_velocity_m_s()->set_z(INFINITY);
   EXPECT_FALSE(fromProto(om).isOk());
+}
+
+TEST(Codec, GoalRoundTripsAndRejectsBadValues) {
+  const GoalData g{{-5.0, 12.0, 1.0}, {55.0, 12.0, 1.0}, 1.5, 2.0, 0.25};
+  msg::Goal m;
+  stamp(&m);
+  toProto(g, &m);
+  Result<GoalData> back = fromProto(wireCopy(m));
+  ASSERT_TRUE(back.isOk()) << back.status().message();
+  EXPECT_EQ(back.value().start_m, g.start_m);
+  EXPECT_EQ(back.value().goal_m, g.goal_m);
+  EXPECT_EQ(back.value().speed_m_s, 1.5);
+  EXPECT_EQ(back.value().max_velocity_m_s, 2.0);
+  EXPECT_DOUBLE_EQ(back.value().start_time_s, 0.25);
+  const auto rejected = [&](auto mutate) {
+    msg::Goal x = m;
+    mutate(x);
+    return !fromProto(x).isOk();
+  };
+  EXPECT_TRUE(rejected([](msg::Goal& x) { x.clear_goal_m(); }));
+  EXPECT_TRUE(rejected([](msg::Goal& x) { x.mutable_start_m()->set_y(std::nan("")); }));
+  EXPECT_TRUE(rejected([](msg::Goal& x) { x.set_speed_m_s(0.0); }));
+  EXPECT_TRUE(rejected([](msg::Goal& x) { x.set_max_velocity_m_s(INFINITY); }));
+  EXPECT_TRUE(rejected([](msg::Goal& x) { x.mutable_header()->set_seq(0); }));
 }
 
 TEST(Codec, GarbageBytesNeverCrash) {

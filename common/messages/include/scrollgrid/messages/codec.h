@@ -64,6 +64,17 @@ struct EdtFrame {
 void toProto(const EdtFrame& f, msg::EdtUpdate* out);  // inline distances
 Result<EdtFrame> fromProto(const msg::EdtUpdate& m, const std::vector<std::uint8_t>* bulk = nullptr);
 
+// --- goal ---
+struct GoalData {
+  Eigen::Vector3d start_m{0.0, 0.0, 0.0};
+  Eigen::Vector3d goal_m{0.0, 0.0, 0.0};
+  double speed_m_s = 1.0;  // of the straight-line reference
+  double max_velocity_m_s = 2.0;
+  double start_time_s = 0.0;  // when the reference leaves the start
+};
+void toProto(const GoalData& g, msg::Goal* out);
+Result<GoalData> fromProto(const msg::Goal& m);
+
 // --- trajectories ---
 struct TrajectoryUpdate {
   std::string planner;

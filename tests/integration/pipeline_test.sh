@@ -10,7 +10,7 @@ export SCROLLGRID_RUN_DIR=$(mktemp -d /tmp/scrollgrid-it.XXXXXX)
 export SCROLLGRID_DOMAIN=$((201 + $$ % 30))
 conf=deploy/supervisord.conf
 ctl() { supervisorctl -c "$conf" "$@"; }
-fail() { echo "FAIL: $*"; cat "$out"; tail -n 20 "$SCROLLGRID_RUN_DIR"/*.log; exit 1; }
+fail() { echo "FAIL: $*"; cat "$out"; tail -n 30 "$SCROLLGRID_RUN_DIR"/*.log; exit 1; }
 
 out=$(mktemp /tmp/scrollgrid-it-out.XXXXXX)
 tools/pipeline.sh --no-build --side 24 --density 0.03 --seed 2 --velocity 1.5 > "$out" 2>&1 &
@@ -26,7 +26,7 @@ for svc in edt mapper planner; do
   [[ $(ctl pid "$svc") != "$pid" && $(ctl pid "$svc") != 0 ]] || fail "$svc was not restarted"
 done
 ctl stop planner
-ctl start planner_guided
+ctl start planner_guided || fail "the guided planner did not start"
 echo "swapped to the guided planner"
 wait "$launcher" || fail "tools/pipeline.sh failed"
 cat "$out"

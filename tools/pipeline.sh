@@ -48,9 +48,11 @@ for _ in $(seq 50); do [[ -e $SCROLLGRID_RUN_DIR/supervisord.pid ]] || break; sl
 echo
 echo "== flight"
 cat "$SCROLLGRID_RUN_DIR/flight/summary.json" 2>/dev/null || { echo "no summary: see $SCROLLGRID_RUN_DIR/sim.log"; exit 1; }
-echo "== processes (last words)"
-for p in sim mapper edt planner; do
+echo "== processes: rates, compute and transport latencies (last words)"
+for p in sim mapper edt planner planner_guided; do
+  [[ -s $SCROLLGRID_RUN_DIR/$p.log ]] || continue
   grep -E 'stopping|outcome' "$SCROLLGRID_RUN_DIR/$p.log" | tail -n 1 | sed "s/^/  /"
+  grep -E ' latency: ' "$SCROLLGRID_RUN_DIR/$p.log" | tail -n 1 | sed "s/^/  /"
 done
 leftover=$(ls /dev/shm | grep -c "^scrollgrid\.$SCROLLGRID_DOMAIN\." || true)
 echo "shared-memory segments left: $leftover"

@@ -10,6 +10,7 @@ Status EdtNodeConfig::validate() const {
   if (!(truncation_m > 0.0) || truncation_m > 100.0)
     return Status::invalid("edt: truncation must be in (0, 100] m");
   if (max_buffered_deltas > 100000) return Status::invalid("edt: max_buffered_deltas must be at most 100000");
+  if (full_every < 1 || full_every > 100000) return Status::invalid("edt: full_every must be in [1, 100000]");
   return Status::ok();
 }
 
@@ -132,15 +133,25 @@ std::optional<msg::EdtUpdate> EdtNode::update() {
   pending_.clear();
   ++stats_.updates;
   messages::EdtFrame frame;
-  frame.state = edt_.exportState();
-  frame.mask = std::move(mask);
   const grid::Geometry& geo = mirror_.geometry();
-  frame.mask.coarsest_level = geo.numLevels() - 1;
-  frame.mask.dims_cells = geo.dims();
-  frame.mask.coarse_offset = geo.offset(geo.numLevels() - 1);
-  if (frame.mask.blocks.size() != static_cast<std::size_t>(geo.dims().prod())) {
-    frame.mask.blocks.assign(static_cast<std::size_t>(geo.dims().prod()), 1);  // a full mask flags everything
+  mask.coarsest_level = geo.numLevels() - 1;
+  mask.dims_cells = geo.dims();
+  mask.coarse_offset = geo.offset(geo.numLevels() - 1);
+  if (mask.blocks.size() != static_cast<std::size_t>(geo.dims().prod())) {
+    mask.blocks.assign(static_cast<std::size_t>(geo.dims().prod()), 1);  // a full mask flags everything
   }
+  frame.patch = !mask.full && (stats_.updates - 1) % static_cast<std::uint64_t>(config_.full_every) != 0;
+  if (frame.patch) {
+    frame.state.config = geo.config();
+    frame.state.offsets = geo.offsets();
+    frame.state.truncation_m = edt_.truncationM();
+    frame.state.distances_m = edt_.exportPatch(mask);
+    ++stats_.patches;
+    stats_.patch_cells += frame.state.distances_m.size();
+  } else {
+    frame.state = edt_.exportState();
+  }
+  frame.mask = std::move(mask);
   msg::EdtUpdate out;
   messages::fillHeader(out.mutable_header(), stamp_ns_, stats_.updates, "world", "edt");
   out.set_edt_seq(stats_.updates);

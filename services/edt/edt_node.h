@@ -21,18 +21,23 @@ struct EdtNodeConfig {
   std::string map = "multires64x32L3@0.15";
   double truncation_m = 1.0;
   std::size_t max_buffered_deltas = 400;  // while waiting for a keyframe (20 s at 20 Hz)
+  // Updates carry only the distances of the changed blocks (a patch); every full_every-th update, and
+  // after any full recompute, all distances, so that a consumer that joins or missed one catches up.
+  int full_every = 20;
   Status validate() const;
 };
 
 struct EdtNodeStats {
-  std::uint64_t deltas = 0;      // applied to the mirror
-  std::uint64_t invalid = 0;     // rejected messages
-  std::uint64_t gaps = 0;        // sequence gaps noticed (deltas lost)
-  std::uint64_t restarts = 0;    // a new mapper epoch (the mapper restarted)
-  std::uint64_t duplicates = 0;  // deltas at or before the last applied one, ignored
-  std::uint64_t keyframes = 0;   // keyframes imported
-  std::uint64_t updates = 0;     // EDT runs
-  std::uint64_t batches = 0;     // of which full recomputes
+  std::uint64_t deltas = 0;       // applied to the mirror
+  std::uint64_t invalid = 0;      // rejected messages
+  std::uint64_t gaps = 0;         // sequence gaps noticed (deltas lost)
+  std::uint64_t restarts = 0;     // a new mapper epoch (the mapper restarted)
+  std::uint64_t duplicates = 0;   // deltas at or before the last applied one, ignored
+  std::uint64_t keyframes = 0;    // keyframes imported
+  std::uint64_t updates = 0;      // EDT runs
+  std::uint64_t batches = 0;      // of which full recomputes
+  std::uint64_t patches = 0;      // updates published as a patch
+  std::uint64_t patch_cells = 0;  // distances in those patches
   std::string last_error;
 };
 
@@ -48,6 +53,7 @@ class EdtNode {
   std::uint64_t lastDeltaSeq() const { return last_seq_; }
 
   // Runs the EDT on the deltas applied since the last run; nullopt when out of sync or nothing changed.
+  // The update holds a patch or all distances (EdtNodeConfig::full_every).
   std::optional<msg::EdtUpdate> update();
 
   const occupancy::OccupancyGrid& mirror() const { return mirror_; }

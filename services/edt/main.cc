@@ -26,7 +26,8 @@ int main(int argc, char** argv) {
   cfg.value()
       .read("map", &config.map, "--map")
       .read("rate_hz", &rate_hz, "--rate")
-      .read("truncation_m", &config.truncation_m);
+      .read("truncation_m", &config.truncation_m)
+      .read("full_every", &config.full_every);
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   Result<EdtNode> node = EdtNode::create(config);
   if (!node) return spdlog::error("{}", node.status().message()), 2;
@@ -52,76 +53,90 @@ int main(int argc, char** argv) {
   std::vector<std::uint8_t> bulk;
   double edt_ms_sum = 0.0;
   int edt_runs = 0;
-  runEvery(std::chrono::milliseconds(static_cast<int>(1000.0 / rate_hz)), [&] {
-    for (const msg::MapKeyframe& k : takeMessages<msg::MapKeyframe>(keyframes, &health, &keyframe_msg_seq)) {
-      if (!node.value().needsKeyframe()) continue;
-      const std::vector<std::uint8_t>* payload = nullptr;
-      if (k.has_bulk()) {
-        if (Status s = b.getBulk(k.bulk(), &bulk); !s) {
-          spdlog::warn("dropped a keyframe: {}", s.message());
-          ++health.invalid;
-          continue;
-        }
-        payload = &bulk;
-      }
-      if (Status s = node.value().onKeyframe(k, payload); !s) {
-        spdlog::warn("dropped a keyframe: {}", s.message());
-      } else {
-        spdlog::info("resynchronised from keyframe after delta {}", k.delta_seq());
-      }
-    }
-    for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(deltas, &health, &delta_msg_seq)) {
-      const bool was_synced = !node.value().needsKeyframe();
-      if (Status s = node.value().onDelta(d); !s) spdlog::warn("dropped a map delta: {}", s.message());
-      if (was_synced && node.value().needsKeyframe())
-        spdlog::warn("map delta gap before {}: waiting for a keyframe", d.delta_seq());
-    }
-    const auto now = std::chrono::steady_clock::now();
-    if (node.value().needsKeyframe() && now - last_request >= std::chrono::milliseconds(500)) {
-      last_request = now;
-      msg::KeyframeRequest r;
-      messages::fillHeader(r.mutable_header(), transport::nowNs(), ++request_seq, "world", "edt");
-      r.set_last_delta_seq(node.value().lastDeltaSeq());
-      const EdtNodeStats& st = node.value().stats();
-      r.set_reason(st.restarts > 0 ? "mapper restarted" : st.gaps > 0 ? "delta gap" : "start");
-      (void)b.publish(requests, r);
-    }
-    const auto t0 = std::chrono::steady_clock::now();
-    if (std::optional<msg::EdtUpdate> u = node.value().update()) {
-      edt_ms_sum += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      ++edt_runs;
-      const std::span<const std::uint8_t> bytes{
-          reinterpret_cast<const std::uint8_t*>(u->distances_m().data()),
-          u->distances_m_size() * sizeof(float)};
-      msg::BulkRef ref;
-      Result<bool> moved = b.putBulk(topics::kEdtUpdate, bytes, bytes.size(), &ref);
-      if (!moved) spdlog::warn("distances sent inline: {}", moved.status().message());
-      if (moved && moved.value()) {
-        *u->mutable_bulk() = ref;
-        u->clear_distances_m();
-      }
-      (void)b.publish(updates, *u);
-    }
-    if (now - last_health >= std::chrono::seconds(1)) {
-      last_health = now;
-      const EdtNodeStats& s = node.value().stats();
-      health.stats = {{"deltas", static_cast<double>(s.deltas)},
-                      {"gaps", static_cast<double>(s.gaps)},
-                      {"mapper_restarts", static_cast<double>(s.restarts)},
-                      {"keyframes", static_cast<double>(s.keyframes)},
-                      {"updates", static_cast<double>(s.updates)},
-                      {"edt_ms_mean", edt_runs ? edt_ms_sum / edt_runs : 0.0},
-                      {"synced", node.value().needsKeyframe() ? 0.0 : 1.0}};
-      health.invalid = s.invalid;
-      if (!s.last_error.empty()) health.last_error = s.last_error;
-      b.publishHealth(health, std::chrono::duration<double>(now - started).count());
-    }
-  });
+  // Runs when deltas arrive, at most rate_hz times a second (deltas in between are coalesced).
+  runOnData(deltas, std::chrono::milliseconds(static_cast<int>(1000.0 / rate_hz)),
+            std::chrono::milliseconds(100), [&] {
+              for (const msg::MapKeyframe& k :
+                   takeMessages<msg::MapKeyframe>(keyframes, &health, &keyframe_msg_seq)) {
+                if (!node.value().needsKeyframe()) continue;
+                const std::vector<std::uint8_t>* payload = nullptr;
+                if (k.has_bulk()) {
+                  if (Status s = b.getBulk(k.bulk(), &bulk); !s) {
+                    spdlog::warn("dropped a keyframe: {}", s.message());
+                    ++health.invalid;
+                    continue;
+                  }
+                  payload = &bulk;
+                }
+                if (Status s = node.value().onKeyframe(k, payload); !s) {
+                  spdlog::warn("dropped a keyframe: {}", s.message());
+                } else {
+                  spdlog::info("resynchronised from keyframe after delta {}", k.delta_seq());
+                }
+              }
+              for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(deltas, &health, &delta_msg_seq)) {
+                const bool was_synced = !node.value().needsKeyframe();
+                if (Status s = node.value().onDelta(d); !s)
+                  spdlog::warn("dropped a map delta: {}", s.message());
+                if (was_synced && node.value().needsKeyframe())
+                  spdlog::warn("map delta gap before {}: waiting for a keyframe", d.delta_seq());
+              }
+              const auto now = std::chrono::steady_clock::now();
+              if (node.value().needsKeyframe() && now - last_request >= std::chrono::milliseconds(500)) {
+                last_request = now;
+                msg::KeyframeRequest r;
+                messages::fillHeader(r.mutable_header(), transport::nowNs(), ++request_seq, "world", "edt");
+                r.set_last_delta_seq(node.value().lastDeltaSeq());
+                const EdtNodeStats& st = node.value().stats();
+                r.set_reason(st.restarts > 0 ? "mapper restarted" : st.gaps > 0 ? "delta gap" : "start");
+                (void)b.publish(requests, r);
+              }
+              const auto t0 = std::chrono::steady_clock::now();
+              if (std::optional<msg::EdtUpdate> u = node.value().update()) {
+                const double ms =
+                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+                edt_ms_sum += ms;
+                health.latency_ms["edt_update"].add(ms);
+                ++edt_runs;
+                const std::span<const std::uint8_t> bytes{
+                    reinterpret_cast<const std::uint8_t*>(u->distances_m().data()),
+                    u->distances_m_size() * sizeof(float)};
+                msg::BulkRef ref;
+                const std::size_t slot_bytes = node.value().edt().geometry().totalCells() * sizeof(float);
+                Result<bool> moved = b.putBulk(topics::kEdtUpdate, bytes, slot_bytes, &ref);
+                if (!moved) spdlog::warn("distances sent inline: {}", moved.status().message());
+                if (moved && moved.value()) {
+                  *u->mutable_bulk() = ref;
+                  u->clear_distances_m();
+                }
+                (void)b.publish(updates, *u);
+              }
+              if (now - last_health >= std::chrono::seconds(1)) {
+                last_health = now;
+                const EdtNodeStats& s = node.value().stats();
+                health.stats = {{"deltas", static_cast<double>(s.deltas)},
+                                {"gaps", static_cast<double>(s.gaps)},
+                                {"mapper_restarts", static_cast<double>(s.restarts)},
+                                {"keyframes", static_cast<double>(s.keyframes)},
+                                {"updates", static_cast<double>(s.updates)},
+                                {"edt_ms_mean", edt_runs ? edt_ms_sum / edt_runs : 0.0},
+                                {"patches", static_cast<double>(s.patches)},
+                                {"synced", node.value().needsKeyframe() ? 0.0 : 1.0}};
+                health.invalid = s.invalid;
+                if (!s.last_error.empty()) health.last_error = s.last_error;
+                b.publishHealth(health, std::chrono::duration<double>(now - started).count());
+              }
+            });
   const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   spdlog::info(
       "edt stopping: {} updates ({:.1f} Hz, mean {:.2f} ms), {} gaps, {} mapper restarts, {} keyframes",
       node.value().stats().updates, node.value().stats().updates / std::max(up_s, 1e-9),
       edt_runs ? edt_ms_sum / edt_runs : 0.0, node.value().stats().gaps, node.value().stats().restarts,
       node.value().stats().keyframes);
+  const EdtNodeStats& st = node.value().stats();
+  spdlog::info("edt patches: {} of {} updates, {:.0f} distances each on average ({} in a full field)",
+               st.patches, st.updates, st.patches ? static_cast<double>(st.patch_cells) / st.patches : 0.0,
+               node.value().edt().geometry().totalCells());
+  spdlog::info("edt latency: {}", latencySummary(health));
   return 0;
 }

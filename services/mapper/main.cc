@@ -78,7 +78,10 @@ int main(int argc, char** argv) {
           continue;
         }
       }
+      const auto t0 = std::chrono::steady_clock::now();
       Result<MapperOutput> out = node.value().onDisparity(d, d.has_bulk() ? &bulk : nullptr);
+      health.latency_ms["map_update"].add(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       if (!out) {
         ++health.invalid;
         health.last_error = out.status().message();
@@ -121,5 +124,6 @@ int main(int argc, char** argv) {
   spdlog::info("mapper stopping: {} images ({:.1f} Hz), {} invalid, {} keyframes",
                node.value().stats().images, node.value().stats().images / std::max(up_s, 1e-9),
                health.invalid, node.value().stats().keyframes);
+  spdlog::info("mapper latency: {}", latencySummary(health));
   return 0;
 }

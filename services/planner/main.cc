@@ -18,16 +18,19 @@ int main(int argc, char** argv) {
   addCommonOptions(app, &common);
   PlannerNodeConfig config;
   double rate_hz = 2.0;
+  bool on_field = false;
   app.add_option("--planner", config.planner, "ewok | guided");
   app.add_option("--map", config.map, "Map spec of the EDT service (key[@cell_m])");
   app.add_option("--rate", rate_hz, "Replanning ticks per second")->check(CLI::Range(0.1, 50.0));
+  app.add_flag("--on-field", on_field, "Also tick as soon as a new distance field arrives");
   CLI11_PARSE(app, argc, argv);
   Result<ConfigSection> cfg = ConfigSection::load(app, "planner", common);
   if (!cfg) return spdlog::error("{}", cfg.status().message()), 2;
   cfg.value()
       .read("planner", &config.planner, "--planner")
       .read("map", &config.map, "--map")
-      .read("rate_hz", &rate_hz, "--rate");
+      .read("rate_hz", &rate_hz, "--rate")
+      .read("tick_on_field", &on_field, "--on-field");
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   Result<PlannerNode> node = PlannerNode::create(config);
   if (!node) return spdlog::error("{}", node.status().message()), 2;
@@ -42,8 +45,8 @@ int main(int argc, char** argv) {
   auto trajectories =
       transport::Writer::create(b.participant(), topics::kTrajectory, transport::Qos::kReliable).value();
   installSignalHandlers();
-  spdlog::info("planner up: {} at {} Hz, map {}, domain {}", config.planner, rate_hz, config.map,
-               common.domain);
+  spdlog::info("planner up: {} at {} Hz{}, map {}, domain {}", config.planner, rate_hz,
+               on_field ? " and on every new field" : "", config.map, common.domain);
 
   Health health;
   std::uint64_t field_seq = 0, odom_seq = 0, goal_seq = 0;
@@ -54,7 +57,8 @@ int main(int argc, char** argv) {
   int ticks = 0;
   const auto period = std::chrono::duration<double>(1.0 / rate_hz);
   while (!stopRequested()) {
-    odometry.wait(10);
+    fields.wait(10);  // wakes as soon as a field arrives
+    bool new_field = false;
     for (const msg::Goal& g : takeMessages<msg::Goal>(goals, &health, &goal_seq)) {
       if (Status s = node.value().onGoal(g); !s) spdlog::warn("dropped a goal: {}", s.message());
     }
@@ -72,16 +76,26 @@ int main(int argc, char** argv) {
         }
         payload = &bulk;
       }
-      if (Status s = node.value().onEdtUpdate(u, payload); !s)
+      const bool was_behind = node.value().behind();
+      if (Status s = node.value().onEdtUpdate(u, payload); !s) {
         spdlog::warn("dropped an EDT update: {}", s.message());
+      } else if (node.value().behind()) {
+        if (!was_behind)
+          spdlog::warn("missed an EDT update before {}: waiting for a full field", u.edt_seq());
+      } else {
+        new_field = true;
+        if (was_behind) spdlog::info("full field {}: up to date again", u.edt_seq());
+      }
     }
     const auto now = std::chrono::steady_clock::now();
-    if (now - last_tick >= period) {
+    if (now - last_tick >= period || (on_field && new_field)) {
       last_tick = now;
       const auto t0 = std::chrono::steady_clock::now();
       if (std::optional<msg::Trajectory> t = node.value().tick()) {
-        plan_ms_sum +=
+        const double ms =
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        plan_ms_sum += ms;
+        health.latency_ms["plan_tick"].add(ms);
         ++ticks;
         (void)b.publish(trajectories, *t);
         if (t->fallback() != "none") spdlog::info("tick {}: braking ({})", ticks, t->fallback());
@@ -93,6 +107,8 @@ int main(int argc, char** argv) {
       health.stats = {{"ticks", static_cast<double>(s.ticks)},
                       {"fallbacks", static_cast<double>(s.fallbacks)},
                       {"fields", static_cast<double>(s.fields)},
+                      {"patches", static_cast<double>(s.patches)},
+                      {"skipped_patches", static_cast<double>(s.skipped_patches)},
                       {"plan_ms_mean", ticks ? plan_ms_sum / ticks : 0.0}};
       health.invalid = s.invalid;
       b.publishHealth(health, std::chrono::duration<double>(now - started).count());
@@ -102,5 +118,6 @@ int main(int argc, char** argv) {
   spdlog::info("planner stopping: {} ticks ({:.2f} Hz, mean {:.2f} ms), {} fallbacks",
                node.value().stats().ticks, node.value().stats().ticks / std::max(up_s, 1e-9),
                ticks ? plan_ms_sum / ticks : 0.0, node.value().stats().fallbacks);
+  spdlog::info("planner latency: {}", latencySummary(health));
   return 0;
 }

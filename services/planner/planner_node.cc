@@ -39,8 +39,23 @@ Status PlannerNode::onEdtUpdate(const msg::EdtUpdate& message, const std::vector
   if (f.value().state.truncation_m != field_->truncationM()) {
     return fail(Status::invalid("planner: the field's truncation differs from ours"));
   }
-  if (Status s = field_->importState(f.value().state); !s) return fail(s);
+  if (f.value().patch) {
+    if (edt_seq_ == 0 || message.edt_seq() != edt_seq_ + 1) {
+      ++stats_.skipped_patches;
+      behind_ = true;
+      return Status::ok();
+    }
+    if (Status s = field_->importPatch(f.value().state.offsets, f.value().mask, f.value().state.distances_m);
+        !s)
+      return fail(s);
+    ++stats_.patches;
+  } else if (Status s = field_->importState(f.value().state); !s) {
+    return fail(s);
+  }
+  edt_seq_ = message.edt_seq();
+  behind_ = false;
   view_.setStampS(messages::toS(message.header().stamp_ns()));
+  field_stamp_ns_ = message.header().stamp_ns();
   ++stats_.fields;
   return Status::ok();
 }
@@ -52,7 +67,6 @@ Status PlannerNode::onOdometry(const msg::Odometry& message) {
     return fail(Status::invalid("planner: odometry older than the last one"));
   }
   odometry_ = o.value();
-  odometry_stamp_ns_ = message.header().stamp_ns();
   ++stats_.odometry;
   return Status::ok();
 }
@@ -89,7 +103,8 @@ std::optional<msg::Trajectory> PlannerNode::tick() {
   t.fallback = stats_.last_fallback;
   t.planned_clearance_m = rep.planned_min_clearance_m;
   msg::Trajectory out;
-  messages::fillHeader(out.mutable_header(), odometry_stamp_ns_, ++seq_, "world", "planner");
+  // Stamped with the newest image the field reflects, so the end-to-end latency can be measured.
+  messages::fillHeader(out.mutable_header(), field_stamp_ns_, ++seq_, "world", "planner");
   messages::toProto(t, &out);
   return out;
 }

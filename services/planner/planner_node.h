@@ -27,6 +27,8 @@ struct PlannerNodeConfig {
 
 struct PlannerNodeStats {
   std::uint64_t fields = 0, odometry = 0, ticks = 0, fallbacks = 0, invalid = 0;
+  std::uint64_t patches = 0;          // of the fields, applied as a patch
+  std::uint64_t skipped_patches = 0;  // patches without their base (an update was missed)
   std::string last_fallback = "none";
   std::string last_error;
 };
@@ -35,7 +37,12 @@ class PlannerNode {
  public:
   static Result<PlannerNode> create(const PlannerNodeConfig& config);
 
+  // A full field replaces ours; a patch applies when it follows the field we hold (edt_seq - 1), else it
+  // is skipped (counted) and the field stays as it was until the next full one: behind() is true then,
+  // and the field's stamp ages until the planner's staleness check brakes.
   Status onEdtUpdate(const msg::EdtUpdate& message, const std::vector<std::uint8_t>* bulk = nullptr);
+  bool behind() const { return behind_; }
+  const edt::MultiresEdt& field() const { return *field_; }
   Status onOdometry(const msg::Odometry& message);
   Status onGoal(const msg::Goal& message);
   // A replanning tick at the odometry's time; nullopt before odometry and a goal have arrived (a
@@ -56,7 +63,9 @@ class PlannerNode {
   std::unique_ptr<edt::MultiresEdt> field_;  // distances only (importState); stable for view_
   flight::EdtField view_;
   std::optional<sim::Odometry> odometry_;  // the latest, decoded
-  std::int64_t odometry_stamp_ns_ = 0;
+  std::int64_t field_stamp_ns_ = 0;        // of the newest image the field reflects
+  std::uint64_t edt_seq_ = 0;              // of the update the field is at (0: none yet)
+  bool behind_ = false;
   std::optional<planning::LineReference> reference_;
   std::uint64_t seq_ = 0;
   PlannerNodeStats stats_;

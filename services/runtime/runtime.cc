@@ -120,8 +120,38 @@ void Bus::publishHealth(const Health& health, double uptime_s) {
   h.set_dropped(health.dropped);
   h.set_invalid(health.invalid);
   for (const auto& [k, v] : health.stats) (*h.mutable_stats())[k] = v;
+  for (const auto& [k, l] : health.latency_ms) {
+    (*h.mutable_stats())[k + "_p50_ms"] = l.percentile(50);
+    (*h.mutable_stats())[k + "_p99_ms"] = l.percentile(99);
+  }
   h.set_last_error(health.last_error);
   if (health_writer_) (void)publish(*health_writer_, h);
+}
+
+std::string topicName(const std::string& topic) {
+  const std::size_t slash = topic.rfind('/');
+  return slash == std::string::npos ? topic : topic.substr(slash + 1);
+}
+
+std::string latencySummary(const Health& health) {
+  std::string out;
+  for (const auto& [k, l] : health.latency_ms) {
+    if (l.empty()) continue;
+    if (!out.empty()) out += "; ";
+    out +=
+        fmt::format("{} p50 {:.2f} / p99 {:.2f} ms ({})", k, l.percentile(50), l.percentile(99), l.count());
+  }
+  return out.empty() ? "none" : out;
+}
+
+std::string latencyJson(const Health& health) {
+  std::string out = "{";
+  for (const auto& [k, l] : health.latency_ms) {
+    if (out.size() > 1) out += ", ";
+    out += fmt::format("\"{}\": {{\"p50\": {:.3f}, \"p99\": {:.3f}, \"max\": {:.3f}, \"count\": {}}}", k,
+                       l.percentile(50), l.percentile(99), l.max(), l.count());
+  }
+  return out + "}";
 }
 
 void runEvery(std::chrono::milliseconds period, const std::function<void()>& body) {
@@ -132,6 +162,24 @@ void runEvery(std::chrono::milliseconds period, const std::function<void()>& bod
     const auto now = std::chrono::steady_clock::now();
     if (next < now) next = now;  // late: do not try to catch up
     std::this_thread::sleep_until(next);
+  }
+}
+
+void runOnData(transport::Reader& trigger, std::chrono::milliseconds min_period,
+               std::chrono::milliseconds max_period, const std::function<void()>& body) {
+  using Clock = std::chrono::steady_clock;
+  auto last = Clock::now() - max_period;
+  while (!g_stop) {
+    const auto since = Clock::now() - last;
+    if (since < min_period) {
+      std::this_thread::sleep_for(min_period - since);
+      continue;
+    }
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(max_period - since).count();
+    trigger.wait(static_cast<int>(std::max<long long>(1, left)));
+    if (g_stop) break;
+    last = Clock::now();
+    body();
   }
 }
 

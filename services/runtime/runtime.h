@@ -17,6 +17,7 @@
 #include <spdlog/spdlog.h>
 #include <yaml-cpp/yaml.h>
 
+#include "scrollgrid/base/latency.h"
 #include "scrollgrid/base/status.h"
 #include "scrollgrid/messages.pb.h"
 #include "scrollgrid/transport/dds.h"
@@ -76,12 +77,20 @@ class ConfigSection {
   Status status_;
 };
 
-// Counters published in the health message and logged once per period.
+// Counters published in the health message and logged once per period. latency_ms: per input topic,
+// DDS write to take (transport and queueing, not the bulk copy), and anything else a process times
+// (its compute time per step, end-to-end latency); each is published as <name>_p50_ms and <name>_p99_ms.
 struct Health {
   std::uint64_t received = 0, dropped = 0, invalid = 0;
   std::map<std::string, double> stats;
+  std::map<std::string, LatencyStats> latency_ms;
   std::string last_error;
 };
+
+// "name p50 0.21 / p99 0.52 ms (1234)" for every entry of health.latency_ms, joined with "; ".
+std::string latencySummary(const Health& health);
+// The same as a JSON object: {"name": {"p50": .., "p99": .., "max": .., "count": ..}, ...}.
+std::string latencyJson(const Health& health);
 
 class Bus {
  public:
@@ -120,12 +129,18 @@ class Bus {
   std::uint64_t health_seq_ = 0;
 };
 
+// "scrollgrid/map_delta" -> "map_delta".
+std::string topicName(const std::string& topic);
+
 // Parses every sample of reader into M; invalid payloads and sequence gaps are counted in health.
 template <class M>
 std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint64_t* last_seq) {
   std::vector<M> out;
+  LatencyStats* latency = nullptr;
   for (transport::Received& r : reader.takeAll()) {
     ++health->received;
+    if (latency == nullptr) latency = &health->latency_ms[topicName(reader.topic())];
+    latency->add(static_cast<double>(r.receive_ns - r.publish_ns) * 1e-6);
     if (*last_seq != 0 && r.seq > *last_seq + 1) health->dropped += r.seq - *last_seq - 1;
     if (r.seq <= *last_seq) *last_seq = 0;  // the publisher restarted
     *last_seq = r.seq;
@@ -143,6 +158,10 @@ std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint
 
 // Runs body every period until stopRequested().
 void runEvery(std::chrono::milliseconds period, const std::function<void()>& body);
+// Runs body as soon as `trigger` has data, at most once per min_period (data arriving sooner waits, and
+// is coalesced), and at least once per max_period without data; until stopRequested().
+void runOnData(transport::Reader& trigger, std::chrono::milliseconds min_period,
+               std::chrono::milliseconds max_period, const std::function<void()>& body);
 
 // The topics of docs/MESSAGES.md.
 namespace topics {

@@ -3,8 +3,9 @@
 // (the vehicle hovers at the start until then) and the process exits when the run monitor decides:
 // success, collision or timeout, written to --out as summary.json, path.csv and trees.csv.
 
+#include <algorithm>
 #include <chrono>
-#include <csignal>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <thread>
@@ -31,7 +32,7 @@ void writeResults(const std::string& dir, const SimNode& node, const std::vector
        << ", \"trajectories\": " << node.stats().trajectories << ", \"invalid\": " << health.invalid
        << ", \"altitude_m\": " << node.mission().start_m.z()
        << ", \"map\": \"pipeline\", \"planner\": \"pipeline\""
-       << ", \"max_velocity_m_s\": 0}\n";
+       << ", \"max_velocity_m_s\": 0, \"latency_ms\": " << latencyJson(health) << "}\n";
   std::ofstream p(std::filesystem::path(dir) / "path.csv");
   p << "time_s,x_m,y_m,z_m\n";
   for (std::size_t k = 0; k < path.size(); ++k)
@@ -99,8 +100,11 @@ int main(int argc, char** argv) {
   sim::RunOutcome outcome = sim::RunOutcome::kInProgress;
   const auto started = std::chrono::steady_clock::now();
   auto last_health = started;
-  runEvery(std::chrono::milliseconds(static_cast<int>(1000.0 / rate_hz)), [&] {
-    if (outcome != sim::RunOutcome::kInProgress) return;
+  // End-to-end latency: from publishing a disparity image to receiving the first trajectory planned on a
+  // field that reflects it (the trajectory's stamp is its field's newest image).
+  std::deque<std::pair<std::int64_t, std::int64_t>> sent;  // (image stamp, CLOCK_REALTIME at publish)
+  std::int64_t last_planned_stamp = 0;
+  auto takeTrajectories = [&] {
     for (const msg::Trajectory& t : takeMessages<msg::Trajectory>(trajectories, &health, &traj_seq)) {
       if (Status s = node.value().onTrajectory(t); !s) {
         spdlog::warn("dropped a trajectory: {}", s.message());
@@ -108,7 +112,27 @@ int main(int argc, char** argv) {
       }
       if (!flying) spdlog::info("first trajectory from {}: flying", t.planner());
       flying = true;
+      const std::int64_t stamp = t.header().stamp_ns();
+      if (stamp <= last_planned_stamp) continue;
+      last_planned_stamp = stamp;
+      auto it = std::lower_bound(sent.begin(), sent.end(), std::make_pair(stamp, std::int64_t{0}));
+      if (it != sent.end() && it->first == stamp)
+        health.latency_ms["end_to_end"].add(static_cast<double>(transport::nowNs() - it->second) * 1e-6);
     }
+  };
+  const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(1.0 / rate_hz));
+  auto next_frame = std::chrono::steady_clock::now();
+  while (!stopRequested() && outcome == sim::RunOutcome::kInProgress) {
+    // Between frames, take trajectories as they arrive.
+    for (auto now = std::chrono::steady_clock::now(); now < next_frame;
+         now = std::chrono::steady_clock::now()) {
+      trajectories.wait(static_cast<int>(std::max<long long>(
+          1, std::chrono::duration_cast<std::chrono::milliseconds>(next_frame - now).count())));
+      takeTrajectories();
+    }
+    next_frame = std::max(next_frame + period, std::chrono::steady_clock::now());  // late: no catching up
+    takeTrajectories();
     const double t = static_cast<double>(frame) / rate_hz;
     if (flying) {
       outcome = node.value().advanceTo(t);
@@ -117,6 +141,8 @@ int main(int argc, char** argv) {
     }
     (void)b.publish(odometry, node.value().odometry());
     msg::Disparity d = node.value().renderDisparity();
+    sent.emplace_back(d.header().stamp_ns(), transport::nowNs());
+    if (sent.size() > 400) sent.pop_front();
     const auto& px = d.disparity_px();
     msg::BulkRef ref;
     Result<bool> moved = b.putBulk(
@@ -143,9 +169,9 @@ int main(int argc, char** argv) {
       const sim::RunMetrics& m = node.value().metrics();
       spdlog::info("outcome: {} after {:.1f} s, path {:.1f} m, min clearance {:.2f} m",
                    sim::toString(outcome), m.outcome_time_s, m.path_length_m, m.min_tree_clearance_m);
+      spdlog::info("sim latency: {}", latencySummary(health));
       writeResults(out, node.value(), path, rate_hz, health);
-      std::raise(SIGTERM);  // ends runEvery: the flight is over
     }
-  });
+  }
   return outcome == sim::RunOutcome::kInProgress ? 0 : (outcome == sim::RunOutcome::kSuccess ? 0 : 3);
 }

@@ -12,6 +12,7 @@
 #include "planner/planner_node.h"
 #include "scrollgrid/grid/box.h"
 #include "sim/sim_node.h"
+#include "support/edt_reference.h"
 #include "support/random.h"
 
 namespace scrollgrid::services {
@@ -73,22 +74,31 @@ struct Pipeline {
   // Camera frame k (20 Hz): the simulator and the mapper, then the EDT every second frame (10 Hz,
   // coalescing two deltas) and the planner every tenth (2 Hz). lose_delta: the frame's map delta is lost
   // on its way to the EDT, which then asks for a keyframe (the service's KeyframeRequest).
-  sim::RunOutcome step(int k, bool lose_delta = false) {
+  sim::RunOutcome step(int k, bool lose_delta = false, bool lose_field = false) {
     const sim::RunOutcome outcome = sim.advanceTo(k * 0.05);
     EXPECT_TRUE(planner.onOdometry(wire(sim.odometry())).isOk());
     Result<MapperOutput> out = mapper.onDisparity(wire(sim.renderDisparity()));
     EXPECT_TRUE(out.isOk()) << out.status().message();
     if (!out) return outcome;
-    if (!lose_delta) EXPECT_TRUE(edt.onDelta(wire(out.value().delta)).isOk());
+    if (!lose_delta) {
+      EXPECT_TRUE(edt.onDelta(wire(out.value().delta)).isOk());
+    }
     if (edt.needsKeyframe()) mapper.requestKeyframe();
-    if (out.value().keyframe) EXPECT_TRUE(edt.onKeyframe(wire(*out.value().keyframe)).isOk());
+    if (out.value().keyframe) {
+      EXPECT_TRUE(edt.onKeyframe(wire(*out.value().keyframe)).isOk());
+    }
     if (k % 2 == 0) {
-      if (std::optional<msg::EdtUpdate> u = edt.update()) EXPECT_TRUE(planner.onEdtUpdate(wire(*u)).isOk());
+      std::optional<msg::EdtUpdate> u = edt.update();
+      if (u && !lose_field) {
+        EXPECT_TRUE(planner.onEdtUpdate(wire(*u)).isOk());
+      }
     }
     if (k % 10 == 0) {
       std::optional<msg::Trajectory> t = planner.tick();
       EXPECT_TRUE(t.has_value());
-      if (t) EXPECT_TRUE(sim.onTrajectory(wire(*t)).isOk());
+      if (t) {
+        EXPECT_TRUE(sim.onTrajectory(wire(*t)).isOk());
+      }
     }
     return outcome;
   }
@@ -116,6 +126,41 @@ TEST(Pipeline, FliesToTheGoalWithTheEdtAtItsOwnRate) {
   EXPECT_EQ(p.edt.stats().batches, 1u);  // only the first run; the rest incremental
   (void)p.edt.update();
   expectMirrorsMapper(p.edt, p.mapper);
+}
+
+// The planner's copy of the field equals the EDT's on every active cell.
+void expectPlannerHasTheField(const PlannerNode& planner, const EdtNode& edt) {
+  int differences = 0;
+  test::forEachActiveCell(edt.edt().geometry(), [&](int l, const grid::Index3& v) {
+    if (std::abs(planner.field().distanceM(l, v) - edt.edt().distanceM(l, v)) > 1e-6) ++differences;
+  });
+  EXPECT_EQ(differences, 0);
+}
+
+TEST(Pipeline, PlannerFollowsPatchesAndCatchesUpAfterALostUpdate) {
+  Pipeline p = makePipeline(smallWorld(0.05, 3));
+  ASSERT_TRUE(p.planner.onGoal(wire(p.sim.goal(1))).isOk());
+  bool caught_up = false;
+  for (int k = 0; k < 20 * 6; ++k) {
+    const bool lose = k == 40;  // one EDT update lost: the patches after it have no base
+    p.step(k, false, lose);
+    if (k % 2 != 0) continue;
+    if (k > 40 && p.planner.behind()) {
+      EXPECT_GT(p.planner.stats().skipped_patches, 0u);
+    }
+    if (!lose && !p.planner.behind() && k % 10 == 0) {
+      SCOPED_TRACE("step " + std::to_string(k));
+      expectPlannerHasTheField(p.planner, p.edt);
+    }
+    if (k > 40 && !p.planner.behind()) caught_up = true;
+  }
+  EXPECT_GT(p.planner.stats().patches, 20u);  // most updates travel as patches
+  EXPECT_GT(p.planner.stats().skipped_patches, 0u);
+  EXPECT_TRUE(caught_up);
+  EXPECT_LT(p.edt.stats().patch_cells / std::max<std::uint64_t>(p.edt.stats().patches, 1),
+            p.edt.edt().geometry().totalCells() / 4);
+  EXPECT_FALSE(p.planner.behind());
+  expectPlannerHasTheField(p.planner, p.edt);
 }
 
 TEST(Pipeline, EdtResynchronisesAfterLostDeltas) {

@@ -14,5 +14,6 @@ void addDemoCommand(CLI::App& app, std::function<int()>* run);
 void addFlyCommand(CLI::App& app, std::function<int()>* run);
 void addTrialsCommand(CLI::App& app, std::function<int()>* run);
 void addTimingCommand(CLI::App& app, std::function<int()>* run);
+void addLatencyCommand(CLI::App& app, std::function<int()>* run);
 
 }  // namespace scrollgrid::tools

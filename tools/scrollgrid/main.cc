@@ -15,6 +15,7 @@ int main(int argc, char** argv) {
   scrollgrid::tools::addFlyCommand(app, &run);
   scrollgrid::tools::addTrialsCommand(app, &run);
   scrollgrid::tools::addTimingCommand(app, &run);
+  scrollgrid::tools::addLatencyCommand(app, &run);
   CLI11_PARSE(app, argc, argv);
   return run ? run() : 1;
 }

@@ -297,20 +297,33 @@ double MultiresEdt::distanceM(int level, const Index3& cell) const {
   return std::sqrt(static_cast<double>(squaredDistanceM2(level, cell)));
 }
 
+template <class F>
+void MultiresEdt::forEachStateRow(F&& f) const {
+  const Index3& d = geometry_.dims();
+  std::vector<std::uint32_t> z_wrap(static_cast<std::size_t>(d.z()));
+  for (int l = 0; l < geometry_.numLevels(); ++l) {
+    const Index3& o = geometry_.offset(l);
+    for (int z = 0; z < d.z(); ++z)
+      z_wrap[static_cast<std::size_t>(z)] = static_cast<std::uint32_t>((o.z() + z) & (d.z() - 1));
+    for (int x = 0; x < d.x(); ++x)
+      for (int y = 0; y < d.y(); ++y) {
+        // The row's slot with z wrapped to 0; z_wrap adds the wrapped z.
+        const std::size_t base = geometry_.levelIndex(l, Index3(o.x() + x, o.y() + y, 0));
+        f(dist_sq_.data() + base, z_wrap.data(), d.z());
+      }
+  }
+}
+
 DistanceState MultiresEdt::exportState() const {
   DistanceState s;
   s.config = geometry_.config();
   s.offsets = geometry_.offsets();
   s.truncation_m = options_.truncation_m;
   s.distances_m.resize(geometry_.totalCells());
-  const Index3& d = geometry_.dims();
-  std::size_t k = 0;
-  for (int l = 0; l < geometry_.numLevels(); ++l)
-    for (int x = 0; x < d.x(); ++x)
-      for (int y = 0; y < d.y(); ++y)
-        for (int z = 0; z < d.z(); ++z, ++k)
-          s.distances_m[k] =
-              std::sqrt(dist_sq_[geometry_.levelIndex(l, geometry_.cellAtGrid(l, Index3(x, y, z)))]);
+  float* out = s.distances_m.data();
+  forEachStateRow([&](const float* row_base, const std::uint32_t* z_wrap, int dz) {
+    for (int z = 0; z < dz; ++z) *out++ = std::sqrt(row_base[z_wrap[z]]);
+  });
   return s;
 }
 
@@ -328,15 +341,15 @@ Status MultiresEdt::importState(const DistanceState& state) {
       return Status::invalid("edt import: a distance is negative or not finite");
   }
   adoptGeometry(state.offsets);
-  const Index3& d = geometry_.dims();
-  std::size_t k = 0;
-  for (int l = 0; l < geometry_.numLevels(); ++l)
-    for (int x = 0; x < d.x(); ++x)
-      for (int y = 0; y < d.y(); ++y)
-        for (int z = 0; z < d.z(); ++z, ++k) {
-          const float m = std::min(state.distances_m[k], static_cast<float>(options_.truncation_m));
-          dist_sq_[geometry_.levelIndex(l, geometry_.cellAtGrid(l, Index3(x, y, z)))] = m * m;
-        }
+  const float t = static_cast<float>(options_.truncation_m);
+  const float* in = state.distances_m.data();
+  forEachStateRow([&](const float* row_base, const std::uint32_t* z_wrap, int dz) {
+    float* row = dist_sq_.data() + (row_base - dist_sq_.data());
+    for (int z = 0; z < dz; ++z, ++in) {
+      const float m = std::min(*in, t);
+      row[z_wrap[z]] = m * m;
+    }
+  });
   // The per-axis grids are not part of a keyframe: the next update recomputes everything.
   initialised_ = false;
   return Status::ok();

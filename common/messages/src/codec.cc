@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstring>
 
+#include "scrollgrid/edt/distance_patch.h"
+
 namespace scrollgrid::messages {
 namespace {
 
@@ -319,6 +321,7 @@ void toProto(const EdtFrame& f, msg::EdtUpdate* out) {
   }
   out->set_changed_blocks(std::string(f.mask.blocks.begin(), f.mask.blocks.end()));
   out->mutable_distances_m()->Assign(f.state.distances_m.begin(), f.state.distances_m.end());
+  out->set_patch(f.patch);
 }
 
 Result<EdtFrame> fromProto(const msg::EdtUpdate& m, const std::vector<std::uint8_t>* bulk) {
@@ -334,17 +337,6 @@ Result<EdtFrame> fromProto(const msg::EdtUpdate& m, const std::vector<std::uint8
     return Status::invalid("EDT update: truncation must be in (0, 100] m");
   }
   f.state.truncation_m = m.truncation_m();
-  const std::size_t n = cellsOf(f.state.config);
-  if (m.has_bulk()) {
-    if (bulk == nullptr) return Status::invalid("EDT update: names shared memory that was not read");
-    Result<std::vector<float>> d = floatsFrom(*bulk, n, "EDT update");
-    if (!d) return d.status();
-    f.state.distances_m = std::move(d).value();
-  } else {
-    if (static_cast<std::size_t>(m.distances_m_size()) != n)
-      return Status::invalid("EDT update: wrong number of distances");
-    f.state.distances_m.assign(m.distances_m().begin(), m.distances_m().end());
-  }
   f.mask.full = m.full();
   f.mask.coarsest_level = f.state.config.num_levels - 1;
   if (m.dims_blocks_size() != 3 || m.coarse_offset_size() != 3)
@@ -361,6 +353,29 @@ Result<EdtFrame> fromProto(const msg::EdtUpdate& m, const std::vector<std::uint8
   if (m.changed_blocks().size() != blocks)
     return Status::invalid("EDT update: change mask of the wrong size");
   f.mask.blocks.assign(m.changed_blocks().begin(), m.changed_blocks().end());
+  f.patch = m.patch();
+  std::size_t n = cellsOf(f.state.config);
+  if (f.patch) {
+    if (f.mask.full) return Status::invalid("EDT update: a patch of a full change mask");
+    Result<grid::Geometry> g = grid::Geometry::create(f.state.config);
+    if (!g) return g.status();
+    g.value().setCentre(f.state.offsets[0] + f.state.config.dims_cells / 2);
+    for (int l = 0; l < f.state.config.num_levels; ++l) {
+      if (g.value().offset(l) != f.state.offsets[l])
+        return Status::invalid("EDT update: offsets are not centred");
+    }
+    n = edt::patchCellCount(g.value(), f.mask);
+  }
+  if (m.has_bulk()) {
+    if (bulk == nullptr) return Status::invalid("EDT update: names shared memory that was not read");
+    Result<std::vector<float>> d = floatsFrom(*bulk, n, "EDT update");
+    if (!d) return d.status();
+    f.state.distances_m = std::move(d).value();
+  } else {
+    if (static_cast<std::size_t>(m.distances_m_size()) != n)
+      return Status::invalid("EDT update: wrong number of distances");
+    f.state.distances_m.assign(m.distances_m().begin(), m.distances_m().end());
+  }
   return f;
 }
 

@@ -108,6 +108,12 @@ class MultiresEdt {
   // --- state export / import (keyframes) ---
   DistanceState exportState() const;
   Status importState(const DistanceState& state);
+  // Distance patches (distance_patch.h): the distances, in metres, of the blocks mask flags after an
+  // update; and applying such a patch to a copy that holds the field before the update (its distances
+  // only, as importState leaves it), with the offsets after the update.
+  std::vector<float> exportPatch(const ChangeMask& mask) const;
+  Status importPatch(const grid::LevelOffsets& offsets, const ChangeMask& mask,
+                     std::span<const float> distances_m);
 
   std::size_t allocatedBytes() const;
 
@@ -170,6 +176,10 @@ class MultiresEdt {
   void rebuildFinite();
   void markDirtyFromScroll(const ScrollStep& step);
   float cornerValue(int level, const Index3& cell) const;
+  // The state layout (exportState): f(row, z_wrap, dz) for every (level, x, y) grid row in order, with
+  // row + z_wrap[z] the slot in dist_sq_ of grid cell z of the row.
+  template <class F>
+  void forEachStateRow(F&& f) const;
 
   grid::Geometry geometry_;
   EdtOptions options_;

@@ -58,8 +58,9 @@ Result<occupancy::GridState> fromProto(const msg::MapKeyframe& m,
 
 // --- distance field ---
 struct EdtFrame {
-  edt::DistanceState state;  // distances in metres, all cells
+  edt::DistanceState state;  // distances in metres: all cells, or the patch of mask
   edt::ChangeMask mask;
+  bool patch = false;  // state.distances_m holds the patch of mask (edt/distance_patch.h)
 };
 void toProto(const EdtFrame& f, msg::EdtUpdate* out);  // inline distances
 Result<EdtFrame> fromProto(const msg::EdtUpdate& m, const std::vector<std::uint8_t>* bulk = nullptr);

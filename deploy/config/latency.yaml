@@ -1,0 +1,22 @@
+# The pipeline tuned for latency (tools/latency.sh): the EDT runs on every map delta and the planner
+# replans on every new distance field, so the end-to-end latency from a disparity image to the
+# trajectory planned on it is the chain's compute and transport time, not the waiting for a rate.
+sim:
+  seed: 1
+  density: 0.05
+  side_m: 30.0
+  max_velocity_m_s: 1.5
+  camera: noisy
+  rate_hz: 20.0
+mapper:
+  map: multires64x32L3@0.15
+  keyframe_every: 20
+edt:
+  map: multires64x32L3@0.15
+  rate_hz: 40.0        # at most; in practice every delta (20 Hz)
+  truncation_m: 1.0
+planner:
+  planner: ewok
+  map: multires64x32L3@0.15
+  rate_hz: 2.0         # at least; and on every new field
+  tick_on_field: true

@@ -49,7 +49,7 @@ echo
 echo "== flight"
 cat "$SCROLLGRID_RUN_DIR/flight/summary.json" 2>/dev/null || { echo "no summary: see $SCROLLGRID_RUN_DIR/sim.log"; exit 1; }
 echo "== processes: rates, compute and transport latencies (last words)"
-for p in sim mapper edt planner planner_guided; do
+for p in sim stereo mapper edt planner planner_guided; do
   [[ -s $SCROLLGRID_RUN_DIR/$p.log ]] || continue
   grep -E 'stopping|outcome' "$SCROLLGRID_RUN_DIR/$p.log" | tail -n 1 | sed "s/^/  /"
   grep -E ' latency: ' "$SCROLLGRID_RUN_DIR/$p.log" | tail -n 1 | sed "s/^/  /"

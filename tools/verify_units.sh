@@ -8,7 +8,7 @@ root=$(mktemp -d)
 trap 'rm -rf "$root"' EXIT
 mkdir -p "$root/opt/scrollgrid/bin" "$root/etc/systemd/system" "$root/usr/lib/systemd"
 cp -a /usr/lib/systemd/system "$root/usr/lib/systemd/"  # sysinit.target and the rest
-for s in sim mapper edt planner; do cp "$bin/scrollgrid-$s" "$root/opt/scrollgrid/bin/"; done
+for s in sim stereo mapper edt planner; do cp "$bin/scrollgrid-$s" "$root/opt/scrollgrid/bin/"; done
 cp deploy/systemd/*.service deploy/systemd/*.target "$root/etc/systemd/system/"
 out=$(cd "$root/etc/systemd/system" && systemd-analyze verify --man=no --root="$root" scrollgrid.target scrollgrid-*.service 2>&1 || true)
 if [[ -n $out ]]; then

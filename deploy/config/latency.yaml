@@ -8,6 +8,8 @@ sim:
   max_velocity_m_s: 1.5
   camera: noisy
   rate_hz: 20.0
+stereo:
+  block_size: 5
 mapper:
   map: multires64x32L3@0.15
   keyframe_every: 20

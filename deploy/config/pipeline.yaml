@@ -6,6 +6,9 @@ sim:
   max_velocity_m_s: 2.0
   camera: noisy        # noisy | ideal | sgbm
   rate_hz: 20.0        # camera (and odometry) rate
+stereo:                # matches the pairs of camera: sgbm (OpenCV StereoSGBM)
+  block_size: 5
+  num_disparities: 0   # 0: the VI-Sensor's 64 scaled with the pair's width
 mapper:
   map: multires64x32L3@0.15
   keyframe_every: 20   # a keyframe every second at 20 Hz

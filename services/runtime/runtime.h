@@ -165,6 +165,7 @@ void runOnData(transport::Reader& trigger, std::chrono::milliseconds min_period,
 
 // The topics of docs/MESSAGES.md.
 namespace topics {
+inline constexpr const char* kStereoPair = "scrollgrid/stereo_pair";
 inline constexpr const char* kDisparity = "scrollgrid/disparity";
 inline constexpr const char* kOdometry = "scrollgrid/odometry";
 inline constexpr const char* kMapDelta = "scrollgrid/map_delta";

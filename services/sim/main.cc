@@ -1,7 +1,8 @@
-// scrollgrid_sim: the simulated world in real time: odometry and disparity images out at the camera
-// rate, trajectories in; the goal on a latched topic. The flight clock starts with the first trajectory
-// (the vehicle hovers at the start until then) and the process exits when the run monitor decides:
-// success, collision or timeout, written to --out as summary.json, path.csv and trees.csv.
+// scrollgrid_sim: the simulated world in real time: odometry and disparity images (camera noisy or
+// ideal) or stereo pairs (sgbm, matched by scrollgrid-stereo) out at the camera rate, trajectories in; the
+// goal on a latched topic. The flight clock starts with the first trajectory (the vehicle hovers at the start
+// until then) and the process exits when the run monitor decides: success, collision or timeout, written to
+// --out as summary.json, path.csv and trees.csv.
 
 #include <algorithm>
 #include <chrono>
@@ -79,8 +80,12 @@ int main(int argc, char** argv) {
   Result<std::unique_ptr<Bus>> bus = Bus::create("sim", common);
   if (!bus) return spdlog::error("{}", bus.status().message()), 1;
   Bus& b = *bus.value();
+  // sgbm: stereo pairs for the stereo service; otherwise the disparity images themselves.
   auto disparity =
-      transport::Writer::create(b.participant(), topics::kDisparity, transport::Qos::kSensor).value();
+      transport::Writer::create(b.participant(),
+                                node.value().publishesPairs() ? topics::kStereoPair : topics::kDisparity,
+                                transport::Qos::kSensor)
+          .value();
   auto odometry =
       transport::Writer::create(b.participant(), topics::kOdometry, transport::Qos::kSensor).value();
   auto goal = transport::Writer::create(b.participant(), topics::kGoal, transport::Qos::kLatched).value();
@@ -140,20 +145,37 @@ int main(int argc, char** argv) {
       ++frame;
     }
     (void)b.publish(odometry, node.value().odometry());
-    msg::Disparity d = node.value().renderDisparity();
-    sent.emplace_back(d.header().stamp_ns(), transport::nowNs());
-    if (sent.size() > 400) sent.pop_front();
-    const auto& px = d.disparity_px();
-    msg::BulkRef ref;
-    Result<bool> moved = b.putBulk(
-        topics::kDisparity, {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
-        px.size() * sizeof(float), &ref);
-    if (!moved) spdlog::warn("disparity sent inline: {}", moved.status().message());
-    if (moved && moved.value()) {
-      *d.mutable_bulk() = ref;
-      d.clear_disparity_px();
+    if (node.value().publishesPairs()) {
+      msg::StereoPair p = node.value().renderStereoPair();
+      sent.emplace_back(p.header().stamp_ns(), transport::nowNs());
+      std::string both = p.left_u8() + p.right_u8();
+      msg::BulkRef ref;
+      Result<bool> moved =
+          b.putBulk(topics::kStereoPair, {reinterpret_cast<const std::uint8_t*>(both.data()), both.size()},
+                    both.size(), &ref);
+      if (!moved) spdlog::warn("stereo pair sent inline: {}", moved.status().message());
+      if (moved && moved.value()) {
+        *p.mutable_bulk() = ref;
+        p.clear_left_u8();
+        p.clear_right_u8();
+      }
+      (void)b.publish(disparity, p);
+    } else {
+      msg::Disparity d = node.value().renderDisparity();
+      sent.emplace_back(d.header().stamp_ns(), transport::nowNs());
+      const auto& px = d.disparity_px();
+      msg::BulkRef ref;
+      Result<bool> moved = b.putBulk(
+          topics::kDisparity, {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
+          px.size() * sizeof(float), &ref);
+      if (!moved) spdlog::warn("disparity sent inline: {}", moved.status().message());
+      if (moved && moved.value()) {
+        *d.mutable_bulk() = ref;
+        d.clear_disparity_px();
+      }
+      (void)b.publish(disparity, d);
     }
-    (void)b.publish(disparity, d);
+    if (sent.size() > 400) sent.pop_front();
     const auto now = std::chrono::steady_clock::now();
     if (now - last_health >= std::chrono::seconds(1)) {
       last_health = now;

@@ -27,9 +27,19 @@ Result<SimNode> SimNode::create(const SimNodeConfig& config) {
   Result<sim::Mission> mission = sim::makeMission(*n.forest_, config.mission);
   if (!mission) return mission.status();
   n.mission_ = mission.value();
-  Result<std::unique_ptr<sim::DisparitySource>> camera = sim::makeDisparitySource(*n.forest_, config.camera);
-  if (!camera) return camera.status();
-  n.camera_ = std::move(camera).value();
+  if (config.camera.mode == sim::DisparityMode::kSgbm) {
+    sim::StereoRenderParams r = config.camera.render;
+    r.width_px = config.camera.sgbm_width_px;
+    r.seed = config.camera.seed;
+    Result<sim::StereoRenderer> pairs = sim::StereoRenderer::create(*n.forest_, r);
+    if (!pairs) return pairs.status();
+    n.pairs_ = std::make_unique<sim::StereoRenderer>(std::move(pairs).value());
+  } else {
+    Result<std::unique_ptr<sim::DisparitySource>> camera =
+        sim::makeDisparitySource(*n.forest_, config.camera);
+    if (!camera) return camera.status();
+    n.camera_ = std::move(camera).value();
+  }
   Result<sim::Multirotor> vehicle =
       sim::Multirotor::create(sim::MultirotorParams{}, sim::LeeGains{}, sim::VehicleSimParams{},
                               sim::Multirotor::hoverAt(n.mission_.start_m, n.mission_.headingRad()));
@@ -68,7 +78,19 @@ msg::Odometry SimNode::odometry() {
   return m;
 }
 
+msg::StereoPair SimNode::renderStereoPair() {
+  SCROLLGRID_CHECK(pairs_ != nullptr, "renderStereoPair: the camera mode is not sgbm");
+  const sim::Odometry& o = vehicle_->odometry();
+  const sim::StereoPair pair = pairs_->render(sim::cameraPoseFromBody(o.worldTBody()));
+  msg::StereoPair m;
+  messages::fillHeader(m.mutable_header(), messages::toNs(o.time_s), ++image_seq_, "camera", "sim");
+  messages::toProto(pair, &m);
+  ++stats_.frames;
+  return m;
+}
+
 msg::Disparity SimNode::renderDisparity() {
+  SCROLLGRID_CHECK(camera_ != nullptr, "renderDisparity: the camera mode is sgbm (stereo pairs)");
   const sim::Odometry& o = vehicle_->odometry();
   const sim::DisparityImage image = camera_->render(sim::cameraPoseFromBody(o.worldTBody()));
   msg::Disparity m;

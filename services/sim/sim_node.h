@@ -13,6 +13,7 @@
 #include "scrollgrid/sim/forest.h"
 #include "scrollgrid/sim/mission.h"
 #include "scrollgrid/sim/run_monitor.h"
+#include "scrollgrid/sim/stereo_renderer.h"
 #include "scrollgrid/sim/vehicle.h"
 
 namespace scrollgrid::services {
@@ -44,6 +45,9 @@ class SimNode {
   sim::RunOutcome advanceTo(double t_s);
   msg::Odometry odometry();
   msg::Disparity renderDisparity();  // what the camera sees now, inline pixels
+  // With camera mode sgbm: the rendered stereo pair instead, for the stereo service to match (inline).
+  bool publishesPairs() const { return pairs_ != nullptr; }
+  msg::StereoPair renderStereoPair();
   Status onTrajectory(const msg::Trajectory& message);
 
   const sim::RunMetrics& metrics() const { return monitor_->metrics(); }
@@ -57,6 +61,7 @@ class SimNode {
   std::unique_ptr<sim::Forest> forest_;  // stable address: the camera and the monitor refer to it
   sim::Mission mission_;
   std::unique_ptr<sim::DisparitySource> camera_;
+  std::unique_ptr<sim::StereoRenderer> pairs_;  // sgbm mode
   std::unique_ptr<sim::Multirotor> vehicle_;
   std::unique_ptr<sim::RunMonitor> monitor_;
   planning::CommittedTrajectory executed_;

@@ -197,6 +197,66 @@ Result<DisparityData> fromProto(const msg::Disparity& m, const std::vector<std::
   return d;
 }
 
+void toProto(const sim::StereoPair& p, msg::StereoPair* out) {
+  msg::CameraModel* c = out->mutable_camera();
+  c->set_width_px(static_cast<std::uint32_t>(p.camera.width_px));
+  c->set_height_px(static_cast<std::uint32_t>(p.camera.height_px));
+  c->set_focal_px(p.camera.focal_px);
+  c->set_baseline_m(p.baseline_m);
+  c->set_cx_px(p.camera.cx_px);
+  c->set_cy_px(p.camera.cy_px);
+  c->set_min_disparity_px(0.0);
+  c->set_max_disparity_px(0.0);
+  toProto(p.world_T_left, out->mutable_world_t_camera());
+  out->set_left_u8(std::string(p.left.pixels.begin(), p.left.pixels.end()));
+  out->set_right_u8(std::string(p.right.pixels.begin(), p.right.pixels.end()));
+}
+
+Result<sim::StereoPair> fromProto(const msg::StereoPair& m, const std::vector<std::uint8_t>* bulk) {
+  if (Status s = validateHeader(m.header()); !s) return s;
+  const msg::CameraModel& c = m.camera();
+  if (c.width_px() < 16 || c.height_px() < 16 || c.width_px() > 4096 || c.height_px() > 4096)
+    return Status::invalid("stereo pair: image size must be in [16, 4096] pixels");
+  if (!std::isfinite(c.focal_px()) || c.focal_px() <= 0.0 || c.focal_px() > 1e5)
+    return Status::invalid("stereo pair: focal length must be in (0, 1e5] px");
+  if (!std::isfinite(c.baseline_m()) || c.baseline_m() <= 0.0 || c.baseline_m() > 10.0)
+    return Status::invalid("stereo pair: baseline must be in (0, 10] m");
+  if (!std::isfinite(c.cx_px()) || !std::isfinite(c.cy_px()) || c.cx_px() < 0.0 || c.cy_px() < 0.0 ||
+      c.cx_px() > c.width_px() || c.cy_px() > c.height_px())
+    return Status::invalid("stereo pair: principal point outside the image");
+  sim::StereoPair p;
+  p.camera.width_px = static_cast<int>(c.width_px());
+  p.camera.height_px = static_cast<int>(c.height_px());
+  p.camera.focal_px = c.focal_px();
+  p.camera.cx_px = c.cx_px();
+  p.camera.cy_px = c.cy_px();
+  p.baseline_m = c.baseline_m();
+  Result<Eigen::Isometry3d> pose = fromProto(m.world_t_camera());
+  if (!pose) return pose.status();
+  p.world_T_left = pose.value();
+  const std::size_t n = static_cast<std::size_t>(c.width_px()) * c.height_px();
+  for (sim::GreyImage* g : {&p.left, &p.right}) {
+    g->width_px = p.camera.width_px;
+    g->height_px = p.camera.height_px;
+  }
+  if (m.has_bulk()) {
+    if (bulk == nullptr) return Status::invalid("stereo pair: names shared memory that was not read");
+    if (bulk->size() != 2 * n) {
+      return Status::invalid("stereo pair: " + std::to_string(bulk->size()) +
+                             " bytes in shared memory for two " + std::to_string(c.width_px()) + "x" +
+                             std::to_string(c.height_px()) + " images");
+    }
+    p.left.pixels.assign(bulk->begin(), bulk->begin() + static_cast<std::ptrdiff_t>(n));
+    p.right.pixels.assign(bulk->begin() + static_cast<std::ptrdiff_t>(n), bulk->end());
+  } else {
+    if (m.left_u8().size() != n || m.right_u8().size() != n)
+      return Status::invalid("stereo pair: image sizes do not match the camera");
+    p.left.pixels.assign(m.left_u8().begin(), m.left_u8().end());
+    p.right.pixels.assign(m.right_u8().begin(), m.right_u8().end());
+  }
+  return p;
+}
+
 void toProto(const sim::Odometry& o, msg::Odometry* out) {
   toProto(o.worldTBody(), out->mutable_world_t_body());
   toProto(o.velocity_m_s, out->mutable_velocity_m_s());

@@ -213,10 +213,17 @@ DisparityImage SgbmDisparitySource::render(const Eigen::Isometry3d& world_T_came
   img.camera = camera_;
   img.world_T_camera = world_T_camera;
   // The rendered image covers exactly the sensor's field of view, so pixels outside it come out NaN anyway.
-  img.disparity_px = downsampleDisparity(full_, pair_.camera, camera_, min_valid_fraction_);
-  if (mask_) maskOutsideFov(img.disparity_px, camera_);
+  img.disparity_px = thesisImageFromSgbm(full_, pair_.camera, min_valid_fraction_, mask_);
   timing_.downsample_ms = msSince(t0);
   return img;
+}
+
+std::vector<float> thesisImageFromSgbm(std::span<const float> full, const PinholeCamera& pair_camera,
+                                       double min_valid_fraction, bool mask_outside_sensor_fov) {
+  const occupancy::StereoCameraModel camera = thesisDisparityCamera();
+  std::vector<float> out = downsampleDisparity(full, pair_camera, camera, min_valid_fraction);
+  if (mask_outside_sensor_fov) maskOutsideFov(out, camera);
+  return out;
 }
 
 NoisyDisparitySource::NoisyDisparitySource(const Forest& forest, const NoisyDisparityParams& params,

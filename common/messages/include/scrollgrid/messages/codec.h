@@ -16,6 +16,7 @@
 #include "scrollgrid/messages.pb.h"
 #include "scrollgrid/occupancy/camera.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"
+#include "scrollgrid/sim/stereo_renderer.h"
 #include "scrollgrid/sim/vehicle.h"
 
 namespace scrollgrid::messages {
@@ -43,6 +44,12 @@ Result<occupancy::StereoCameraModel> fromProto(const msg::CameraModel& c);
 void toProto(const DisparityData& d, msg::Disparity* out);  // inline pixels
 // Pixels from the message (inline) or from `bulk` when the message names shared memory.
 Result<DisparityData> fromProto(const msg::Disparity& m, const std::vector<std::uint8_t>* bulk = nullptr);
+
+// --- stereo pairs ---
+// The camera model carries the pair's pinhole camera and baseline (its disparity range is unused: 0).
+void toProto(const sim::StereoPair& p, msg::StereoPair* out);  // inline pixels
+// Pixels from the message (inline) or from `bulk` (left then right) when the message names shared memory.
+Result<sim::StereoPair> fromProto(const msg::StereoPair& m, const std::vector<std::uint8_t>* bulk = nullptr);
 
 // --- odometry ---
 void toProto(const sim::Odometry& o, msg::Odometry* out);

@@ -131,6 +131,12 @@ class DisparitySource {
   occupancy::StereoCameraModel camera_;
 };
 
+// The SGBM disparity of a pair at its resolution (sgbmDisparity) made the thesis's 160x120 image
+// (thesisDisparityCamera()): downsampled, and masked outside the VI-Sensor's field of view when asked. The
+// sgbm mode and the stereo service (services/stereo) both end with this.
+std::vector<float> thesisImageFromSgbm(std::span<const float> full, const PinholeCamera& pair_camera,
+                                       double min_valid_fraction, bool mask_outside_sensor_fov);
+
 // The forest must outlive the source.
 Result<std::unique_ptr<DisparitySource>> makeDisparitySource(const Forest& forest,
                                                              const DisparityCameraConfig& config);

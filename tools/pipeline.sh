@@ -48,8 +48,15 @@ for _ in $(seq 50); do [[ -e $SCROLLGRID_RUN_DIR/supervisord.pid ]] || break; sl
 echo
 echo "== flight"
 cat "$SCROLLGRID_RUN_DIR/flight/summary.json" 2>/dev/null || { echo "no summary: see $SCROLLGRID_RUN_DIR/sim.log"; exit 1; }
+/usr/bin/python3 - "$SCROLLGRID_RUN_DIR/flight/summary.json" <<'PY'
+import json, sys
+e = json.load(open(sys.argv[1])).get("latency_ms", {}).get("end_to_end")
+if e:
+    print(f"end-to-end latency, image -> trajectory planned on it: p50 {e['p50']:.1f} ms, p99 {e['p99']:.1f} ms "
+          f"over {e['count']} trajectories")
+PY
 echo "== processes: rates, compute and transport latencies (last words)"
-for p in sim stereo mapper edt planner planner_guided; do
+for p in sim stereo mapper edt planner planner_ewok; do
   [[ -s $SCROLLGRID_RUN_DIR/$p.log ]] || continue
   grep -E 'stopping|outcome' "$SCROLLGRID_RUN_DIR/$p.log" | tail -n 1 | sed "s/^/  /"
   grep -E ' latency: ' "$SCROLLGRID_RUN_DIR/$p.log" | tail -n 1 | sed "s/^/  /"

@@ -18,7 +18,7 @@ edt:
   rate_hz: 40.0        # at most; in practice every delta (20 Hz)
   truncation_m: 1.0
 planner:
-  planner: ewok
+  planner: guided      # the planner a user would pick (ewok: the thesis baseline)
   map: multires64x32L3@0.15
   rate_hz: 2.0         # at least; and on every new field
   tick_on_field: true

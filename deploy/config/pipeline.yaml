@@ -1,6 +1,6 @@
 # Configuration of the pipeline's services, one section each; command-line options override these.
 sim:
-  seed: 1
+  seed: 2
   density: 0.1         # trees per square metre
   side_m: 50.0         # forest square
   max_velocity_m_s: 2.0
@@ -17,6 +17,6 @@ edt:
   rate_hz: 10.0        # the EDT's own rate; deltas in between are coalesced
   truncation_m: 1.0
 planner:
-  planner: ewok        # ewok | guided
+  planner: guided      # guided (search-initialised) | ewok (the thesis baseline)
   map: multires64x32L3@0.15
   rate_hz: 2.0

@@ -140,7 +140,9 @@ std::optional<msg::EdtUpdate> EdtNode::update() {
   if (mask.blocks.size() != static_cast<std::size_t>(geo.dims().prod())) {
     mask.blocks.assign(static_cast<std::size_t>(geo.dims().prod()), 1);  // a full mask flags everything
   }
-  frame.patch = !mask.full && (stats_.updates - 1) % static_cast<std::uint64_t>(config_.full_every) != 0;
+  frame.patch =
+      !mask.full && !full_next_ && (stats_.updates - 1) % static_cast<std::uint64_t>(config_.full_every) != 0;
+  full_next_ = false;
   if (frame.patch) {
     frame.state.config = geo.config();
     frame.state.offsets = geo.offsets();

@@ -21,9 +21,10 @@ struct EdtNodeConfig {
   std::string map = "multires64x32L3@0.15";
   double truncation_m = 1.0;
   std::size_t max_buffered_deltas = 400;  // while waiting for a keyframe (20 s at 20 Hz)
-  // Updates carry only the distances of the changed blocks (a patch); every full_every-th update, and
-  // after any full recompute, all distances, so that a consumer that joins or missed one catches up.
-  int full_every = 20;
+  // Updates carry only the distances of the changed blocks (a patch); all distances after a full
+  // recompute, when a consumer asks (requestFullField: it joined or missed an update) and, as a safety
+  // net, every full_every-th update.
+  int full_every = 100;
   Status validate() const;
 };
 
@@ -50,6 +51,8 @@ class EdtNode {
   Status onKeyframe(const msg::MapKeyframe& message, const std::vector<std::uint8_t>* bulk = nullptr);
   // True until the first keyframe and after a gap, until the next keyframe.
   bool needsKeyframe() const { return !synced_; }
+  // The next update carries all distances.
+  void requestFullField() { full_next_ = true; }
   std::uint64_t lastDeltaSeq() const { return last_seq_; }
 
   // Runs the EDT on the deltas applied since the last run; nullopt when out of sync or nothing changed.
@@ -73,6 +76,7 @@ class EdtNode {
   EdtNodeStats stats_;
   bool synced_ = false;
   bool batch_next_ = true;  // the next run recomputes everything (first run, after a keyframe)
+  bool full_next_ = false;  // the next update carries all distances
   std::uint64_t last_seq_ = 0;
   std::uint64_t epoch_ = 0;             // of the mapper the mirror follows
   std::int64_t stamp_ns_ = 0;           // newest data the mirror reflects

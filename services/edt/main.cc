@@ -42,12 +42,14 @@ int main(int argc, char** argv) {
       transport::Writer::create(b.participant(), topics::kEdtUpdate, transport::Qos::kReliable).value();
   auto requests =
       transport::Writer::create(b.participant(), topics::kKeyframeRequest, transport::Qos::kReliable).value();
+  auto field_requests =
+      transport::Reader::create(b.participant(), topics::kFieldRequest, transport::Qos::kReliable).value();
   installSignalHandlers();
   spdlog::info("edt up: map {}, {} Hz, T = {} m, domain {}", config.map, rate_hz, config.truncation_m,
                common.domain);
 
   Health health;
-  std::uint64_t delta_msg_seq = 0, keyframe_msg_seq = 0, request_seq = 0;
+  std::uint64_t delta_msg_seq = 0, keyframe_msg_seq = 0, request_seq = 0, field_request_seq = 0;
   const auto started = std::chrono::steady_clock::now();
   auto last_health = started, last_request = started - std::chrono::seconds(10);
   std::vector<std::uint8_t> bulk;
@@ -73,6 +75,12 @@ int main(int argc, char** argv) {
                 } else {
                   spdlog::info("resynchronised from keyframe after delta {}", k.delta_seq());
                 }
+              }
+              for (const msg::KeyframeRequest& r :
+                   takeMessages<msg::KeyframeRequest>(field_requests, &health, &field_request_seq)) {
+                spdlog::info("full field requested by {} (after update {}): {}", r.header().source(),
+                             r.last_delta_seq(), r.reason());
+                node.value().requestFullField();
               }
               for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(deltas, &health, &delta_msg_seq)) {
                 const bool was_synced = !node.value().needsKeyframe();

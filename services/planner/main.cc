@@ -44,6 +44,8 @@ int main(int argc, char** argv) {
   auto goals = transport::Reader::create(b.participant(), topics::kGoal, transport::Qos::kLatched).value();
   auto trajectories =
       transport::Writer::create(b.participant(), topics::kTrajectory, transport::Qos::kReliable).value();
+  auto field_requests =
+      transport::Writer::create(b.participant(), topics::kFieldRequest, transport::Qos::kReliable).value();
   installSignalHandlers();
   spdlog::info("planner up: {} at {} Hz{}, map {}, domain {}", config.planner, rate_hz,
                on_field ? " and on every new field" : "", config.map, common.domain);
@@ -51,7 +53,8 @@ int main(int argc, char** argv) {
   Health health;
   std::uint64_t field_seq = 0, odom_seq = 0, goal_seq = 0;
   const auto started = std::chrono::steady_clock::now();
-  auto last_health = started, last_tick = started - std::chrono::seconds(10);
+  auto last_health = started, last_tick = started - std::chrono::seconds(10), last_request = last_tick;
+  std::uint64_t request_seq = 0;
   std::vector<std::uint8_t> bulk;
   double plan_ms_sum = 0.0;
   int ticks = 0;
@@ -88,6 +91,14 @@ int main(int argc, char** argv) {
       }
     }
     const auto now = std::chrono::steady_clock::now();
+    if (node.value().needsFullField() && now - last_request >= std::chrono::milliseconds(500)) {
+      last_request = now;
+      msg::KeyframeRequest r;
+      messages::fillHeader(r.mutable_header(), transport::nowNs(), ++request_seq, "world", "planner");
+      r.set_last_delta_seq(node.value().edtSeq());
+      r.set_reason(node.value().behind() ? "missed an update" : "start");
+      (void)b.publish(field_requests, r);
+    }
     if (now - last_tick >= period || (on_field && new_field)) {
       last_tick = now;
       const auto t0 = std::chrono::steady_clock::now();

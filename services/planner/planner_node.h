@@ -42,6 +42,9 @@ class PlannerNode {
   // and the field's stamp ages until the planner's staleness check brakes.
   Status onEdtUpdate(const msg::EdtUpdate& message, const std::vector<std::uint8_t>* bulk = nullptr);
   bool behind() const { return behind_; }
+  // No field yet, or behind(): the EDT should send a full field (services/planner/main.cc asks).
+  bool needsFullField() const { return edt_seq_ == 0 || behind_; }
+  std::uint64_t edtSeq() const { return edt_seq_; }
   const edt::MultiresEdt& field() const { return *field_; }
   Status onOdometry(const msg::Odometry& message);
   Status onGoal(const msg::Goal& message);

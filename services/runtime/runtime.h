@@ -171,6 +171,7 @@ inline constexpr const char* kOdometry = "scrollgrid/odometry";
 inline constexpr const char* kMapDelta = "scrollgrid/map_delta";
 inline constexpr const char* kMapKeyframe = "scrollgrid/map_keyframe";
 inline constexpr const char* kKeyframeRequest = "scrollgrid/keyframe_request";
+inline constexpr const char* kFieldRequest = "scrollgrid/field_request";
 inline constexpr const char* kEdtUpdate = "scrollgrid/edt_update";
 inline constexpr const char* kTrajectory = "scrollgrid/trajectory";
 inline constexpr const char* kGoal = "scrollgrid/goal";

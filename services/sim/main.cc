@@ -22,7 +22,8 @@ using namespace scrollgrid::services;
 namespace {
 
 void writeResults(const std::string& dir, const SimNode& node, const std::vector<Eigen::Vector3d>& path,
-                  double rate_hz, const Health& health) {
+                  double rate_hz, const Health& health, double max_velocity_m_s,
+                  const std::string& planners) {
   std::filesystem::create_directories(dir);
   const sim::RunMetrics& m = node.metrics();
   std::ofstream json(std::filesystem::path(dir) / "summary.json");
@@ -31,9 +32,10 @@ void writeResults(const std::string& dir, const SimNode& node, const std::vector
        << ", \"min_tree_clearance_m\": " << m.min_tree_clearance_m
        << ", \"mission_m\": " << node.mission().distanceM() << ", \"frames\": " << node.stats().frames
        << ", \"trajectories\": " << node.stats().trajectories << ", \"invalid\": " << health.invalid
-       << ", \"altitude_m\": " << node.mission().start_m.z()
-       << ", \"map\": \"pipeline\", \"planner\": \"pipeline\""
-       << ", \"max_velocity_m_s\": 0, \"latency_ms\": " << latencyJson(health) << "}\n";
+       << ", \"altitude_m\": " << node.mission().start_m.z() << ", \"map\": \"pipeline\", \"planner\": \""
+       << planners << "\""
+       << ", \"max_velocity_m_s\": " << max_velocity_m_s << ", \"latency_ms\": " << latencyJson(health)
+       << "}\n";
   std::ofstream p(std::filesystem::path(dir) / "path.csv");
   p << "time_s,x_m,y_m,z_m\n";
   for (std::size_t k = 0; k < path.size(); ++k)
@@ -109,6 +111,7 @@ int main(int argc, char** argv) {
   // field that reflects it (the trajectory's stamp is its field's newest image).
   std::deque<std::pair<std::int64_t, std::int64_t>> sent;  // (image stamp, CLOCK_REALTIME at publish)
   std::int64_t last_planned_stamp = 0;
+  std::string planners;
   auto takeTrajectories = [&] {
     for (const msg::Trajectory& t : takeMessages<msg::Trajectory>(trajectories, &health, &traj_seq)) {
       if (Status s = node.value().onTrajectory(t); !s) {
@@ -116,6 +119,8 @@ int main(int argc, char** argv) {
         continue;
       }
       if (!flying) spdlog::info("first trajectory from {}: flying", t.planner());
+      if (planners.empty() || planners.substr(planners.rfind('+') + 1) != t.planner())
+        planners += (planners.empty() ? "" : "+") + t.planner();  // in order of use (swaps)
       flying = true;
       const std::int64_t stamp = t.header().stamp_ns();
       if (stamp <= last_planned_stamp) continue;
@@ -192,7 +197,7 @@ int main(int argc, char** argv) {
       spdlog::info("outcome: {} after {:.1f} s, path {:.1f} m, min clearance {:.2f} m",
                    sim::toString(outcome), m.outcome_time_s, m.path_length_m, m.min_tree_clearance_m);
       spdlog::info("sim latency: {}", latencySummary(health));
-      writeResults(out, node.value(), path, rate_hz, health);
+      writeResults(out, node.value(), path, rate_hz, health, config.max_velocity_m_s, planners);
     }
   }
   return outcome == sim::RunOutcome::kInProgress ? 0 : (outcome == sim::RunOutcome::kSuccess ? 0 : 3);

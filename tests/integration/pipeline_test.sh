@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Integration test: the pipeline under supervisord on loopback, in a DDS domain of its own, flies a small
 # forest to the goal while every service is killed with SIGKILL once (the supervisor restarts it and it
-# rejoins) and the planner is swapped for the guided one; then everything stops and no shared-memory
+# rejoins) and the planner is swapped for the ewok one; then everything stops and no shared-memory
 # segment is left. A second flight runs without shared memory (everything over DDS). Usage: pipeline_test.sh BUILD/bin/scrollgrid-sim
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/../.."
@@ -26,8 +26,8 @@ for svc in edt mapper planner; do
   [[ $(ctl pid "$svc") != "$pid" && $(ctl pid "$svc") != 0 ]] || fail "$svc was not restarted"
 done
 ctl stop planner
-ctl start planner_guided || fail "the guided planner did not start"
-echo "swapped to the guided planner"
+ctl start planner_ewok || fail "the ewok planner did not start"
+echo "swapped to the ewok planner"
 wait "$launcher" || fail "tools/pipeline.sh failed"
 cat "$out"
 grep -q '"outcome": "success"' "$SCROLLGRID_RUN_DIR/flight/summary.json" || fail "the flight did not reach the goal"

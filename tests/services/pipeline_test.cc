@@ -88,6 +88,7 @@ struct Pipeline {
       EXPECT_TRUE(edt.onKeyframe(wire(*out.value().keyframe)).isOk());
     }
     if (k % 2 == 0) {
+      if (planner.needsFullField()) edt.requestFullField();  // the field_request topic
       std::optional<msg::EdtUpdate> u = edt.update();
       if (u && !lose_field) {
         EXPECT_TRUE(planner.onEdtUpdate(wire(*u)).isOk());

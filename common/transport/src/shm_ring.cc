@@ -133,7 +133,7 @@ Result<ShmRingWriter> ShmRingWriter::create(const std::string& name, std::uint32
     close(fd);
     return s;
   }
-  void* base = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
+  void* base = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED | MAP_POPULATE, fd, 0);
   close(fd);
   if (base == MAP_FAILED) return errnoStatus("shm: map " + name);
   auto* h = static_cast<RingHeader*>(base);
@@ -255,7 +255,7 @@ Status ShmRingReader::open(const std::string& name) {
     close(fd);
     return Status::invalid("shm: " + name + " is too small to be a ring");
   }
-  void* base = mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_SHARED, fd, 0);
+  void* base = mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_SHARED | MAP_POPULATE, fd, 0);
   close(fd);
   if (base == MAP_FAILED) return errnoStatus("shm: map " + name);
   const auto* h = static_cast<const RingHeader*>(base);

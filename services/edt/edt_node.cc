@@ -130,6 +130,10 @@ std::optional<msg::EdtUpdate> EdtNode::update() {
     if (mask.full) ++stats_.batches;
   }
   batch_next_ = false;
+  stats_.last_scrolls = pending_.scrolls.size();
+  stats_.last_changes = pending_.changes.size();
+  stats_.last_blocks = mask.full ? mirror_.geometry().cellsPerLevel() : mask.changedBlocks();
+  stats_.last_edt = edt_.lastStats();
   pending_.clear();
   ++stats_.updates;
   messages::EdtFrame frame;

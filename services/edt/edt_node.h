@@ -39,6 +39,9 @@ struct EdtNodeStats {
   std::uint64_t batches = 0;      // of which full recomputes
   std::uint64_t patches = 0;      // updates published as a patch
   std::uint64_t patch_cells = 0;  // distances in those patches
+  // The last update: what it consumed and did (for the slow-update log).
+  std::size_t last_scrolls = 0, last_changes = 0, last_blocks = 0;
+  edt::UpdateStats last_edt;
   std::string last_error;
 };
 

@@ -56,85 +56,87 @@ int main(int argc, char** argv) {
   double edt_ms_sum = 0.0;
   int edt_runs = 0;
   // Runs when deltas arrive, at most rate_hz times a second (deltas in between are coalesced).
+  const auto step = [&] {
+    for (const msg::MapKeyframe& k : takeMessages<msg::MapKeyframe>(keyframes, &health, &keyframe_msg_seq)) {
+      if (!node.value().needsKeyframe()) continue;
+      const std::vector<std::uint8_t>* payload = nullptr;
+      if (k.has_bulk()) {
+        if (Status s = b.getBulk(k.bulk(), &bulk); !s) {
+          spdlog::warn("dropped a keyframe: {}", s.message());
+          ++health.invalid;
+          continue;
+        }
+        payload = &bulk;
+      }
+      if (Status s = node.value().onKeyframe(k, payload); !s) {
+        spdlog::warn("dropped a keyframe: {}", s.message());
+      } else {
+        spdlog::info("resynchronised from keyframe after delta {}", k.delta_seq());
+      }
+    }
+    for (const msg::KeyframeRequest& r :
+         takeMessages<msg::KeyframeRequest>(field_requests, &health, &field_request_seq)) {
+      spdlog::info("full field requested by {} (after update {}): {}", r.header().source(),
+                   r.last_delta_seq(), r.reason());
+      node.value().requestFullField();
+    }
+    for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(deltas, &health, &delta_msg_seq)) {
+      const bool was_synced = !node.value().needsKeyframe();
+      if (Status s = node.value().onDelta(d); !s) spdlog::warn("dropped a map delta: {}", s.message());
+      if (was_synced && node.value().needsKeyframe())
+        spdlog::warn("map delta gap before {}: waiting for a keyframe", d.delta_seq());
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (node.value().needsKeyframe() && now - last_request >= std::chrono::milliseconds(500)) {
+      last_request = now;
+      msg::KeyframeRequest r;
+      messages::fillHeader(r.mutable_header(), transport::nowNs(), ++request_seq, "world", "edt");
+      r.set_last_delta_seq(node.value().lastDeltaSeq());
+      const EdtNodeStats& st = node.value().stats();
+      r.set_reason(st.restarts > 0 ? "mapper restarted" : st.gaps > 0 ? "delta gap" : "start");
+      (void)b.publish(requests, r);
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    if (std::optional<msg::EdtUpdate> u = node.value().update()) {
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      edt_ms_sum += ms;
+      health.latency_ms["edt_update"].add(ms);
+      if (ms > 8.0) {
+        const EdtNodeStats& st = node.value().stats();
+        spdlog::debug(
+            "slow update {}: {:.1f} ms ({:.1f} / {:.1f} / {:.1f} ms z/x/y), {} scrolls, {} changes, {} "
+            "blocks, {} vertices{}",
+            u->edt_seq(), ms, st.last_edt.pass_ms[0], st.last_edt.pass_ms[1], st.last_edt.pass_ms[2],
+            st.last_scrolls, st.last_changes, st.last_blocks, st.last_edt.vertices,
+            st.last_edt.batch ? ", batch" : "");
+      }
+      ++edt_runs;
+      const auto& distances = u->distances_m();  // valid until publishBulk clears it
+      (void)b.publishBulk(
+          updates, &*u,
+          {reinterpret_cast<const std::uint8_t*>(distances.data()), distances.size() * sizeof(float)},
+          node.value().edt().geometry().totalCells() * sizeof(float),
+          [](msg::EdtUpdate& m) { m.clear_distances_m(); });
+    }
+    if (now - last_health >= std::chrono::seconds(1)) {
+      last_health = now;
+      const EdtNodeStats& s = node.value().stats();
+      health.stats = {{"deltas", static_cast<double>(s.deltas)},
+                      {"gaps", static_cast<double>(s.gaps)},
+                      {"mapper_restarts", static_cast<double>(s.restarts)},
+                      {"keyframes", static_cast<double>(s.keyframes)},
+                      {"updates", static_cast<double>(s.updates)},
+                      {"edt_ms_mean", edt_runs ? edt_ms_sum / edt_runs : 0.0},
+                      {"patches", static_cast<double>(s.patches)},
+                      {"synced", node.value().needsKeyframe() ? 0.0 : 1.0}};
+      health.invalid = s.invalid;
+      if (!s.last_error.empty()) health.last_error = s.last_error;
+      b.publishHealth(health, std::chrono::duration<double>(now - started).count());
+    }
+  };
   runOnData(deltas, std::chrono::milliseconds(static_cast<int>(1000.0 / rate_hz)),
-            std::chrono::milliseconds(100), [&] {
-              for (const msg::MapKeyframe& k :
-                   takeMessages<msg::MapKeyframe>(keyframes, &health, &keyframe_msg_seq)) {
-                if (!node.value().needsKeyframe()) continue;
-                const std::vector<std::uint8_t>* payload = nullptr;
-                if (k.has_bulk()) {
-                  if (Status s = b.getBulk(k.bulk(), &bulk); !s) {
-                    spdlog::warn("dropped a keyframe: {}", s.message());
-                    ++health.invalid;
-                    continue;
-                  }
-                  payload = &bulk;
-                }
-                if (Status s = node.value().onKeyframe(k, payload); !s) {
-                  spdlog::warn("dropped a keyframe: {}", s.message());
-                } else {
-                  spdlog::info("resynchronised from keyframe after delta {}", k.delta_seq());
-                }
-              }
-              for (const msg::KeyframeRequest& r :
-                   takeMessages<msg::KeyframeRequest>(field_requests, &health, &field_request_seq)) {
-                spdlog::info("full field requested by {} (after update {}): {}", r.header().source(),
-                             r.last_delta_seq(), r.reason());
-                node.value().requestFullField();
-              }
-              for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(deltas, &health, &delta_msg_seq)) {
-                const bool was_synced = !node.value().needsKeyframe();
-                if (Status s = node.value().onDelta(d); !s)
-                  spdlog::warn("dropped a map delta: {}", s.message());
-                if (was_synced && node.value().needsKeyframe())
-                  spdlog::warn("map delta gap before {}: waiting for a keyframe", d.delta_seq());
-              }
-              const auto now = std::chrono::steady_clock::now();
-              if (node.value().needsKeyframe() && now - last_request >= std::chrono::milliseconds(500)) {
-                last_request = now;
-                msg::KeyframeRequest r;
-                messages::fillHeader(r.mutable_header(), transport::nowNs(), ++request_seq, "world", "edt");
-                r.set_last_delta_seq(node.value().lastDeltaSeq());
-                const EdtNodeStats& st = node.value().stats();
-                r.set_reason(st.restarts > 0 ? "mapper restarted" : st.gaps > 0 ? "delta gap" : "start");
-                (void)b.publish(requests, r);
-              }
-              const auto t0 = std::chrono::steady_clock::now();
-              if (std::optional<msg::EdtUpdate> u = node.value().update()) {
-                const double ms =
-                    std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-                edt_ms_sum += ms;
-                health.latency_ms["edt_update"].add(ms);
-                ++edt_runs;
-                const std::span<const std::uint8_t> bytes{
-                    reinterpret_cast<const std::uint8_t*>(u->distances_m().data()),
-                    u->distances_m_size() * sizeof(float)};
-                msg::BulkRef ref;
-                const std::size_t slot_bytes = node.value().edt().geometry().totalCells() * sizeof(float);
-                Result<bool> moved = b.putBulk(topics::kEdtUpdate, bytes, slot_bytes, &ref);
-                if (!moved) spdlog::warn("distances sent inline: {}", moved.status().message());
-                if (moved && moved.value()) {
-                  *u->mutable_bulk() = ref;
-                  u->clear_distances_m();
-                }
-                (void)b.publish(updates, *u);
-              }
-              if (now - last_health >= std::chrono::seconds(1)) {
-                last_health = now;
-                const EdtNodeStats& s = node.value().stats();
-                health.stats = {{"deltas", static_cast<double>(s.deltas)},
-                                {"gaps", static_cast<double>(s.gaps)},
-                                {"mapper_restarts", static_cast<double>(s.restarts)},
-                                {"keyframes", static_cast<double>(s.keyframes)},
-                                {"updates", static_cast<double>(s.updates)},
-                                {"edt_ms_mean", edt_runs ? edt_ms_sum / edt_runs : 0.0},
-                                {"patches", static_cast<double>(s.patches)},
-                                {"synced", node.value().needsKeyframe() ? 0.0 : 1.0}};
-                health.invalid = s.invalid;
-                if (!s.last_error.empty()) health.last_error = s.last_error;
-                b.publishHealth(health, std::chrono::duration<double>(now - started).count());
-              }
-            });
+            std::chrono::milliseconds(100), step);
   const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   spdlog::info(
       "edt stopping: {} updates ({:.1f} Hz, mean {:.2f} ms), {} gaps, {} mapper restarts, {} keyframes",

@@ -96,17 +96,10 @@ int main(int argc, char** argv) {
           std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
           if (k.SerializeToOstream(&f) && f.flush()) std::filesystem::rename(tmp, state_file);
         }
-        const std::string& cells = k.cells();
-        msg::BulkRef ref;
-        Result<bool> moved = b.putBulk(topics::kMapKeyframe,
-                                       {reinterpret_cast<const std::uint8_t*>(cells.data()), cells.size()},
-                                       cells.size(), &ref);
-        if (!moved) spdlog::warn("keyframe sent inline: {}", moved.status().message());
-        if (moved && moved.value()) {
-          *k.mutable_bulk() = ref;
-          k.clear_cells();
-        }
-        (void)b.publish(keyframes, k);
+        const std::string& cells = k.cells();  // valid until publishBulk clears it, after the copy
+        (void)b.publishBulk(keyframes, &k,
+                            {reinterpret_cast<const std::uint8_t*>(cells.data()), cells.size()}, cells.size(),
+                            [](msg::MapKeyframe& m) { m.clear_cells(); });
       }
     }
     const auto now = std::chrono::steady_clock::now();

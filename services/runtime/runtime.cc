@@ -30,10 +30,12 @@ void installSignalHandlers() {
 void addCommonOptions(CLI::App& app, CommonOptions* o) {
   if (const char* d = std::getenv("SCROLLGRID_DOMAIN")) o->domain = std::atoi(d);
   if (const char* s = std::getenv("SCROLLGRID_SHM")) o->shared_memory = std::string(s) != "0";
+  if (const char* l = std::getenv("SCROLLGRID_LOG_LEVEL")) o->log_level = l;
   app.add_option("--config", o->config_path, "YAML configuration (deploy/config/*.yaml)");
   app.add_option("--domain", o->domain, "DDS domain id (SCROLLGRID_DOMAIN)")->check(CLI::Range(0, 232));
   app.add_flag("!--no-shm", o->shared_memory, "Bulk arrays inline over DDS, not through shared memory");
-  app.add_option("--log-level", o->log_level, "trace | debug | info | warn | error");
+  app.add_option("--log-level", o->log_level, "trace | debug | info | warn | error (SCROLLGRID_LOG_LEVEL)")
+      ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error"}));
 }
 
 Result<YAML::Node> loadYaml(const std::string& path) {

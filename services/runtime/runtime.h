@@ -36,7 +36,8 @@ struct CommonOptions {
   std::string log_level = "info";
 };
 
-// --config, --domain, --no-shm, --log-level; defaults from SCROLLGRID_DOMAIN and SCROLLGRID_SHM.
+// --config, --domain, --no-shm, --log-level; defaults from SCROLLGRID_DOMAIN, SCROLLGRID_SHM and
+// SCROLLGRID_LOG_LEVEL.
 void addCommonOptions(CLI::App& app, CommonOptions* options);
 
 // Loads the YAML file (empty path: an empty node). Errors name the file and the problem.
@@ -107,6 +108,21 @@ class Bus {
   // when it is off, and an error when the ring fails: the caller then sends the bytes inline.
   Result<bool> putBulk(const std::string& topic, std::span<const std::uint8_t> bytes,
                        std::uint64_t slot_bytes, msg::BulkRef* ref);
+  // Publishes *message with its bulk array `bytes`: through the writer's topic's ring when shared memory
+  // is on (the message gets the BulkRef and clear_inline(*message) drops its inline copy), inline when it
+  // is off or the ring fails (logged).
+  template <class M, class ClearInline>
+  Status publishBulk(transport::Writer& writer, M* message, std::span<const std::uint8_t> bytes,
+                     std::uint64_t slot_bytes, ClearInline&& clear_inline) {
+    msg::BulkRef ref;
+    Result<bool> moved = putBulk(writer.topic(), bytes, slot_bytes, &ref);
+    if (!moved) spdlog::warn("{} sent inline: {}", writer.topic(), moved.status().message());
+    if (moved && moved.value()) {
+      *message->mutable_bulk() = ref;
+      clear_inline(*message);
+    }
+    return publish(writer, *message);
+  }
   // Reads a BulkRef's payload.
   Status getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out);
 

@@ -83,11 +83,10 @@ int main(int argc, char** argv) {
   if (!bus) return spdlog::error("{}", bus.status().message()), 1;
   Bus& b = *bus.value();
   // sgbm: stereo pairs for the stereo service; otherwise the disparity images themselves.
-  auto disparity =
-      transport::Writer::create(b.participant(),
-                                node.value().publishesPairs() ? topics::kStereoPair : topics::kDisparity,
-                                transport::Qos::kSensor)
-          .value();
+  auto images = transport::Writer::create(
+                    b.participant(), node.value().publishesPairs() ? topics::kStereoPair : topics::kDisparity,
+                    transport::Qos::kSensor)
+                    .value();
   auto odometry =
       transport::Writer::create(b.participant(), topics::kOdometry, transport::Qos::kSensor).value();
   auto goal = transport::Writer::create(b.participant(), topics::kGoal, transport::Qos::kLatched).value();
@@ -153,32 +152,19 @@ int main(int argc, char** argv) {
     if (node.value().publishesPairs()) {
       msg::StereoPair p = node.value().renderStereoPair();
       sent.emplace_back(p.header().stamp_ns(), transport::nowNs());
-      std::string both = p.left_u8() + p.right_u8();
-      msg::BulkRef ref;
-      Result<bool> moved =
-          b.putBulk(topics::kStereoPair, {reinterpret_cast<const std::uint8_t*>(both.data()), both.size()},
-                    both.size(), &ref);
-      if (!moved) spdlog::warn("stereo pair sent inline: {}", moved.status().message());
-      if (moved && moved.value()) {
-        *p.mutable_bulk() = ref;
-        p.clear_left_u8();
-        p.clear_right_u8();
-      }
-      (void)b.publish(disparity, p);
+      const std::string both = p.left_u8() + p.right_u8();
+      (void)b.publishBulk(images, &p, {reinterpret_cast<const std::uint8_t*>(both.data()), both.size()},
+                          both.size(), [](msg::StereoPair& m) {
+                            m.clear_left_u8();
+                            m.clear_right_u8();
+                          });
     } else {
       msg::Disparity d = node.value().renderDisparity();
       sent.emplace_back(d.header().stamp_ns(), transport::nowNs());
       const auto& px = d.disparity_px();
-      msg::BulkRef ref;
-      Result<bool> moved = b.putBulk(
-          topics::kDisparity, {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
-          px.size() * sizeof(float), &ref);
-      if (!moved) spdlog::warn("disparity sent inline: {}", moved.status().message());
-      if (moved && moved.value()) {
-        *d.mutable_bulk() = ref;
-        d.clear_disparity_px();
-      }
-      (void)b.publish(disparity, d);
+      (void)b.publishBulk(images, &d,
+                          {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
+                          px.size() * sizeof(float), [](msg::Disparity& m) { m.clear_disparity_px(); });
     }
     if (sent.size() > 400) sent.pop_front();
     const auto now = std::chrono::steady_clock::now();

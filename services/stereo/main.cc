@@ -64,16 +64,9 @@ int main(int argc, char** argv) {
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
         msg::Disparity& out = d.value();
         const auto& px = out.disparity_px();
-        msg::BulkRef ref;
-        Result<bool> moved = b.putBulk(
-            topics::kDisparity, {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
-            px.size() * sizeof(float), &ref);
-        if (!moved) spdlog::warn("disparity sent inline: {}", moved.status().message());
-        if (moved && moved.value()) {
-          *out.mutable_bulk() = ref;
-          out.clear_disparity_px();
-        }
-        (void)b.publish(disparity, out);
+        (void)b.publishBulk(disparity, &out,
+                            {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
+                            px.size() * sizeof(float), [](msg::Disparity& m) { m.clear_disparity_px(); });
       }
     }
     const auto now = std::chrono::steady_clock::now();

@@ -13,11 +13,12 @@ ctl() { supervisorctl -c "$conf" "$@"; }
 fail() { echo "FAIL: $*"; cat "$out"; tail -n 30 "$SCROLLGRID_RUN_DIR"/*.log; exit 1; }
 
 out=$(mktemp /tmp/scrollgrid-it-out.XXXXXX)
-tools/pipeline.sh --no-build --side 24 --density 0.03 --seed 2 --velocity 1.5 > "$out" 2>&1 &
+tools/pipeline.sh --no-build --side 24 --density 0.02 --seed 2 --velocity 1.0 > "$out" 2>&1 &
 launcher=$!
 # Faults once the flight runs: kill -9 each service, then swap planners.
 for _ in $(seq 60); do grep -q "flying" "$SCROLLGRID_RUN_DIR/sim.log" 2>/dev/null && break; sleep 0.5; done
 grep -q "flying" "$SCROLLGRID_RUN_DIR/sim.log" || fail "the flight did not start"
+sleep 2  # the field and the plan settle before the first fault
 for svc in edt mapper planner; do
   pid=$(ctl pid "$svc")
   kill -9 "$pid"

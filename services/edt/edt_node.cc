@@ -10,7 +10,8 @@ Status EdtNodeConfig::validate() const {
   if (!(truncation_m > 0.0) || truncation_m > 100.0)
     return Status::invalid("edt: truncation must be in (0, 100] m");
   if (max_buffered_deltas > 100000) return Status::invalid("edt: max_buffered_deltas must be at most 100000");
-  if (full_every < 1 || full_every > 100000) return Status::invalid("edt: full_every must be in [1, 100000]");
+  if (full_every < 0 || full_every > 100000)
+    return Status::invalid("edt: full_every must be in [0, 100000] (0: only on request)");
   return Status::ok();
 }
 
@@ -144,8 +145,9 @@ std::optional<msg::EdtUpdate> EdtNode::update() {
   if (mask.blocks.size() != static_cast<std::size_t>(geo.dims().prod())) {
     mask.blocks.assign(static_cast<std::size_t>(geo.dims().prod()), 1);  // a full mask flags everything
   }
-  frame.patch =
-      !mask.full && !full_next_ && (stats_.updates - 1) % static_cast<std::uint64_t>(config_.full_every) != 0;
+  const bool periodic =
+      config_.full_every > 0 && (stats_.updates - 1) % static_cast<std::uint64_t>(config_.full_every) == 0;
+  frame.patch = !mask.full && !full_next_ && !periodic;
   full_next_ = false;
   if (frame.patch) {
     frame.state.config = geo.config();

@@ -22,9 +22,9 @@ struct EdtNodeConfig {
   double truncation_m = 1.0;
   std::size_t max_buffered_deltas = 400;  // while waiting for a keyframe (20 s at 20 Hz)
   // Updates carry only the distances of the changed blocks (a patch); all distances after a full
-  // recompute, when a consumer asks (requestFullField: it joined or missed an update) and, as a safety
-  // net, every full_every-th update.
-  int full_every = 100;
+  // recompute and when a consumer asks (requestFullField: it joined or missed an update); with
+  // full_every > 0 also every full_every-th update (a full field costs about 10 ms more than a patch).
+  int full_every = 0;
   Status validate() const;
 };
 

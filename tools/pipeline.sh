@@ -8,7 +8,8 @@
 #   tools/pipeline.sh [--no-build] [SIM ARGS...]     e.g. --seed 3 --density 0.05 --velocity 2.5
 #
 # Environment: SCROLLGRID_BUILD_DIR (build), SCROLLGRID_DOMAIN (random in 1-200), SCROLLGRID_SHM (1),
-# SCROLLGRID_RUN_DIR (results/pipeline), SCROLLGRID_CONFIG (deploy/config/pipeline.yaml).
+# SCROLLGRID_RUN_DIR (results/pipeline), SCROLLGRID_CONFIG (deploy/config/pipeline.yaml),
+# SCROLLGRID_FAULTS (injected faults, docs/MESSAGES.md), SCROLLGRID_LOG_LEVEL (info).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 root=$PWD
@@ -59,7 +60,7 @@ echo "== processes: rates, compute and transport latencies (last words)"
 for p in sim stereo mapper edt planner planner_ewok; do
   [[ -s $SCROLLGRID_RUN_DIR/$p.log ]] || continue
   grep -E 'stopping|outcome' "$SCROLLGRID_RUN_DIR/$p.log" | tail -n 1 | sed "s/^/  /"
-  grep -E ' latency: ' "$SCROLLGRID_RUN_DIR/$p.log" | tail -n 1 | sed "s/^/  /"
+  grep -E ' (latency|injected faults): ' "$SCROLLGRID_RUN_DIR/$p.log" | tail -n 2 | sed "s/^/  /"
 done
 leftover=$(ls /dev/shm | grep -c "^scrollgrid\.$SCROLLGRID_DOMAIN\." || true)
 echo "shared-memory segments left: $leftover"

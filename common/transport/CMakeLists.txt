@@ -3,6 +3,6 @@
 find_package(CycloneDDS REQUIRED)
 idlc_generate(TARGET scrollgrid_envelope_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/idl/envelope.idl WARNINGS no-implicit-extensibility)
 scrollgrid_module(transport
-  SOURCES src/dds.cc src/shm_ring.cc
+  SOURCES src/dds.cc src/shm_ring.cc src/faults.cc
   DEPS scrollgrid::base)
 target_link_libraries(scrollgrid_transport PRIVATE scrollgrid_envelope_idl CycloneDDS::ddsc rt)

@@ -34,16 +34,13 @@ int main(int argc, char** argv) {
   Result<std::unique_ptr<Bus>> bus = Bus::create("edt", common);
   if (!bus) return spdlog::error("{}", bus.status().message()), 1;
   Bus& b = *bus.value();
-  auto deltas =
-      transport::Reader::create(b.participant(), topics::kMapDelta, transport::Qos::kReliable).value();
-  auto keyframes =
-      transport::Reader::create(b.participant(), topics::kMapKeyframe, transport::Qos::kReliable).value();
+  auto deltas = b.reader(topics::kMapDelta, transport::Qos::kReliable);
+  auto keyframes = b.reader(topics::kMapKeyframe, transport::Qos::kReliable);
   auto updates =
       transport::Writer::create(b.participant(), topics::kEdtUpdate, transport::Qos::kReliable).value();
   auto requests =
       transport::Writer::create(b.participant(), topics::kKeyframeRequest, transport::Qos::kReliable).value();
-  auto field_requests =
-      transport::Reader::create(b.participant(), topics::kFieldRequest, transport::Qos::kReliable).value();
+  auto field_requests = b.reader(topics::kFieldRequest, transport::Qos::kReliable);
   installSignalHandlers();
   spdlog::info("edt up: map {}, {} Hz, T = {} m, domain {}", config.map, rate_hz, config.truncation_m,
                common.domain);
@@ -148,5 +145,6 @@ int main(int argc, char** argv) {
                st.patches, st.updates, st.patches ? static_cast<double>(st.patch_cells) / st.patches : 0.0,
                node.value().edt().geometry().totalCells());
   spdlog::info("edt latency: {}", latencySummary(health));
+  if (!health.faults.empty()) spdlog::info("edt injected faults: {}", faultSummary(health));
   return 0;
 }

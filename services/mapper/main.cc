@@ -44,10 +44,8 @@ int main(int argc, char** argv) {
   Result<std::unique_ptr<Bus>> bus = Bus::create("mapper", common);
   if (!bus) return spdlog::error("{}", bus.status().message()), 1;
   Bus& b = *bus.value();
-  auto disparity =
-      transport::Reader::create(b.participant(), topics::kDisparity, transport::Qos::kSensor).value();
-  auto requests =
-      transport::Reader::create(b.participant(), topics::kKeyframeRequest, transport::Qos::kReliable).value();
+  auto disparity = b.reader(topics::kDisparity, transport::Qos::kSensor);
+  auto requests = b.reader(topics::kKeyframeRequest, transport::Qos::kReliable);
   auto deltas =
       transport::Writer::create(b.participant(), topics::kMapDelta, transport::Qos::kReliable).value();
   auto keyframes =
@@ -118,5 +116,6 @@ int main(int argc, char** argv) {
                node.value().stats().images, node.value().stats().images / std::max(up_s, 1e-9),
                health.invalid, node.value().stats().keyframes);
   spdlog::info("mapper latency: {}", latencySummary(health));
+  if (!health.faults.empty()) spdlog::info("mapper injected faults: {}", faultSummary(health));
   return 0;
 }

@@ -37,11 +37,9 @@ int main(int argc, char** argv) {
   Result<std::unique_ptr<Bus>> bus = Bus::create("planner", common);
   if (!bus) return spdlog::error("{}", bus.status().message()), 1;
   Bus& b = *bus.value();
-  auto fields =
-      transport::Reader::create(b.participant(), topics::kEdtUpdate, transport::Qos::kReliable).value();
-  auto odometry =
-      transport::Reader::create(b.participant(), topics::kOdometry, transport::Qos::kSensor).value();
-  auto goals = transport::Reader::create(b.participant(), topics::kGoal, transport::Qos::kLatched).value();
+  auto fields = b.reader(topics::kEdtUpdate, transport::Qos::kReliable);
+  auto odometry = b.reader(topics::kOdometry, transport::Qos::kSensor);
+  auto goals = b.reader(topics::kGoal, transport::Qos::kLatched);
   auto trajectories =
       transport::Writer::create(b.participant(), topics::kTrajectory, transport::Qos::kReliable).value();
   auto field_requests =
@@ -130,5 +128,6 @@ int main(int argc, char** argv) {
                node.value().stats().ticks, node.value().stats().ticks / std::max(up_s, 1e-9),
                ticks ? plan_ms_sum / ticks : 0.0, node.value().stats().fallbacks);
   spdlog::info("planner latency: {}", latencySummary(health));
+  if (!health.faults.empty()) spdlog::info("planner injected faults: {}", faultSummary(health));
   return 0;
 }

@@ -63,15 +63,28 @@ Result<ConfigSection> ConfigSection::load(const CLI::App& app, const std::string
 }
 
 Result<std::unique_ptr<Bus>> Bus::create(const std::string& process, const CommonOptions& options) {
+  std::map<std::string, transport::FaultSpec> faults;
+  if (const char* f = std::getenv("SCROLLGRID_FAULTS"); f != nullptr && *f != 0) {
+    Result<std::map<std::string, transport::FaultSpec>> parsed = transport::parseFaultSpecs(f);
+    if (!parsed) return Status::invalid("SCROLLGRID_FAULTS: " + parsed.status().message());
+    faults = std::move(parsed).value();
+    spdlog::warn("injecting faults: {}", f);
+  }
   Result<transport::Participant> p = transport::Participant::create(options.domain);
   if (!p) return p.status();
-  auto bus =
-      std::unique_ptr<Bus>(new Bus(process, std::move(p).value(), options.shared_memory, options.domain));
+  auto bus = std::unique_ptr<Bus>(
+      new Bus(process, std::move(p).value(), options.shared_memory, options.domain, std::move(faults)));
   Result<transport::Writer> w =
       transport::Writer::create(bus->participant_, topics::kHealth, transport::Qos::kReliable);
   if (!w) return w.status();
   bus->health_writer_.emplace(std::move(w).value());
   return bus;
+}
+
+transport::Reader Bus::reader(const std::string& topic, transport::Qos qos) {
+  transport::Reader r = transport::Reader::create(participant_, topic, qos).value();
+  if (std::optional<transport::FaultSpec> f = transport::faultSpecFor(faults_, topic)) r.setFaults(*f);
+  return r;
 }
 
 Status Bus::publish(transport::Writer& writer, const google::protobuf::Message& message) {
@@ -122,6 +135,15 @@ void Bus::publishHealth(const Health& health, double uptime_s) {
   h.set_dropped(health.dropped);
   h.set_invalid(health.invalid);
   for (const auto& [k, v] : health.stats) (*h.mutable_stats())[k] = v;
+  for (const auto& [topic, f] : health.faults) {
+    auto& s = *h.mutable_stats();
+    s["faults_" + topic + "_dropped"] = static_cast<double>(f.dropped);
+    s["faults_" + topic + "_delayed"] = static_cast<double>(f.delayed);
+    s["faults_" + topic + "_duplicated"] = static_cast<double>(f.duplicated);
+    s["faults_" + topic + "_reordered"] = static_cast<double>(f.reordered);
+    s["faults_" + topic + "_truncated"] = static_cast<double>(f.truncated);
+    s["faults_" + topic + "_corrupted"] = static_cast<double>(f.corrupted);
+  }
   for (const auto& [k, l] : health.latency_ms) {
     (*h.mutable_stats())[k + "_p50_ms"] = l.percentile(50);
     (*h.mutable_stats())[k + "_p99_ms"] = l.percentile(99);
@@ -133,6 +155,16 @@ void Bus::publishHealth(const Health& health, double uptime_s) {
 std::string topicName(const std::string& topic) {
   const std::size_t slash = topic.rfind('/');
   return slash == std::string::npos ? topic : topic.substr(slash + 1);
+}
+
+std::string faultSummary(const Health& health) {
+  std::string out;
+  for (const auto& [topic, f] : health.faults) {
+    if (!out.empty()) out += "; ";
+    out += fmt::format("{}: {} dropped, {} delayed, {} duplicated, {} reordered, {} truncated, {} corrupted",
+                       topic, f.dropped, f.delayed, f.duplicated, f.reordered, f.truncated, f.corrupted);
+  }
+  return out;
 }
 
 std::string latencySummary(const Health& health) {

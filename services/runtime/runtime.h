@@ -85,11 +85,14 @@ struct Health {
   std::uint64_t received = 0, dropped = 0, invalid = 0;
   std::map<std::string, double> stats;
   std::map<std::string, LatencyStats> latency_ms;
+  std::map<std::string, transport::FaultCounters> faults;  // per input topic with injected faults
   std::string last_error;
 };
 
 // "name p50 0.21 / p99 0.52 ms (1234)" for every entry of health.latency_ms, joined with "; ".
 std::string latencySummary(const Health& health);
+// What was injected per topic (empty without faults): "map_delta: 12 dropped, ...; ...".
+std::string faultSummary(const Health& health);
 // The same as a JSON object: {"name": {"p50": .., "p99": .., "max": .., "count": ..}, ...}.
 std::string latencyJson(const Health& health);
 
@@ -98,6 +101,9 @@ class Bus {
   static Result<std::unique_ptr<Bus>> create(const std::string& process, const CommonOptions& options);
 
   transport::Participant& participant() { return participant_; }
+  // A reader on topic with the faults SCROLLGRID_FAULTS gives it (transport/faults.h); aborts with the
+  // reason when DDS cannot make one.
+  transport::Reader reader(const std::string& topic, transport::Qos qos);
   const std::string& process() const { return process_; }
   bool sharedMemory() const { return shared_memory_; }
   int domain() const { return domain_; }
@@ -129,11 +135,13 @@ class Bus {
   void publishHealth(const Health& health, double uptime_s);
 
  private:
-  Bus(std::string process, transport::Participant participant, bool shm, int domain)
+  Bus(std::string process, transport::Participant participant, bool shm, int domain,
+      std::map<std::string, transport::FaultSpec> faults)
       : process_(std::move(process)),
         participant_(std::move(participant)),
         shared_memory_(shm),
-        domain_(domain) {}
+        domain_(domain),
+        faults_(std::move(faults)) {}
 
   std::string process_;
   transport::Participant participant_;
@@ -143,6 +151,7 @@ class Bus {
   std::map<std::string, transport::ShmRingReader> readers_;
   std::optional<transport::Writer> health_writer_;
   std::uint64_t health_seq_ = 0;
+  std::map<std::string, transport::FaultSpec> faults_;
 };
 
 // "scrollgrid/map_delta" -> "map_delta".
@@ -153,7 +162,10 @@ template <class M>
 std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint64_t* last_seq) {
   std::vector<M> out;
   LatencyStats* latency = nullptr;
-  for (transport::Received& r : reader.takeAll()) {
+  std::vector<transport::Received> taken = reader.takeAll();
+  if (const transport::FaultCounters* f = reader.faultCounters())
+    health->faults[topicName(reader.topic())] = *f;
+  for (transport::Received& r : taken) {
     ++health->received;
     if (latency == nullptr) latency = &health->latency_ms[topicName(reader.topic())];
     latency->add(static_cast<double>(r.receive_ns - r.publish_ns) * 1e-6);

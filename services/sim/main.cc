@@ -90,8 +90,7 @@ int main(int argc, char** argv) {
   auto odometry =
       transport::Writer::create(b.participant(), topics::kOdometry, transport::Qos::kSensor).value();
   auto goal = transport::Writer::create(b.participant(), topics::kGoal, transport::Qos::kLatched).value();
-  auto trajectories =
-      transport::Reader::create(b.participant(), topics::kTrajectory, transport::Qos::kReliable).value();
+  auto trajectories = b.reader(topics::kTrajectory, transport::Qos::kReliable);
   installSignalHandlers();
   (void)b.publish(goal, node.value().goal(1));
   spdlog::info("sim up: {} trees, mission {:.1f} m, camera {} at {} Hz, domain {}",
@@ -183,6 +182,7 @@ int main(int argc, char** argv) {
       spdlog::info("outcome: {} after {:.1f} s, path {:.1f} m, min clearance {:.2f} m",
                    sim::toString(outcome), m.outcome_time_s, m.path_length_m, m.min_tree_clearance_m);
       spdlog::info("sim latency: {}", latencySummary(health));
+      if (!health.faults.empty()) spdlog::info("sim injected faults: {}", faultSummary(health));
       writeResults(out, node.value(), path, rate_hz, health, config.max_velocity_m_s, planners);
     }
   }

@@ -32,8 +32,7 @@ int main(int argc, char** argv) {
   Result<std::unique_ptr<Bus>> bus = Bus::create("stereo", common);
   if (!bus) return spdlog::error("{}", bus.status().message()), 1;
   Bus& b = *bus.value();
-  auto pairs =
-      transport::Reader::create(b.participant(), topics::kStereoPair, transport::Qos::kSensor).value();
+  auto pairs = b.reader(topics::kStereoPair, transport::Qos::kSensor);
   auto disparity =
       transport::Writer::create(b.participant(), topics::kDisparity, transport::Qos::kSensor).value();
   installSignalHandlers();
@@ -82,5 +81,6 @@ int main(int argc, char** argv) {
                node.value().stats().pairs, node.value().stats().pairs / std::max(up_s, 1e-9), health.invalid,
                skipped);
   spdlog::info("stereo latency: {}", latencySummary(health));
+  if (!health.faults.empty()) spdlog::info("stereo injected faults: {}", faultSummary(health));
   return 0;
 }

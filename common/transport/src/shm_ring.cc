@@ -255,7 +255,8 @@ Status ShmRingReader::open(const std::string& name) {
     close(fd);
     return Status::invalid("shm: " + name + " is too small to be a ring");
   }
-  void* base = mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_SHARED | MAP_POPULATE, fd, 0);
+  void* base =
+      mmap(nullptr, static_cast<std::size_t>(st.st_size), PROT_READ, MAP_SHARED | MAP_POPULATE, fd, 0);
   close(fd);
   if (base == MAP_FAILED) return errnoStatus("shm: map " + name);
   const auto* h = static_cast<const RingHeader*>(base);

@@ -94,6 +94,34 @@ TEST(Dds, ReliableTopicDeliversEveryMessageInOrder) {
   }
 }
 
+// A reader with faults hands out exactly what the injector lets through, and delayed samples arrive.
+TEST(Dds, ReaderInjectsFaults) {
+  Participant pub = Participant::create(testDomain()).value();
+  Participant sub = Participant::create(testDomain()).value();
+  Reader reader = Reader::create(sub, "test_faults", Qos::kReliable).value();
+  Writer writer = Writer::create(pub, "test_faults", Qos::kReliable).value();
+  EXPECT_EQ(reader.faultCounters(), nullptr);
+  FaultSpec spec;
+  spec.drop = 0.3;
+  spec.delay_ms = 30.0;
+  reader.setFaults(spec);
+  ASSERT_TRUE(waitFor([&] { return writer.matchedReaders() == 1 && reader.matchedWriters() == 1; }, 5000));
+  // 30: within the reliable topics' history of 32, so DDS itself keeps every sample.
+  for (int i = 0; i < 30; ++i) ASSERT_TRUE(writer.write(randomBytes(64, static_cast<std::uint64_t>(i))).isOk());
+  std::vector<Received> got;
+  ASSERT_TRUE(waitFor(
+      [&] {
+        reader.wait(10);
+        for (Received& r : reader.takeAll()) got.push_back(std::move(r));
+        return reader.faultCounters()->dropped + got.size() >= 30u;
+      },
+      5000));
+  EXPECT_EQ(reader.faultCounters()->dropped + got.size(), 30u);
+  EXPECT_GT(reader.faultCounters()->dropped, 2u);
+  EXPECT_EQ(reader.faultCounters()->delayed, got.size());
+  for (std::size_t i = 1; i < got.size(); ++i) EXPECT_GT(got[i].seq, got[i - 1].seq);
+}
+
 TEST(Dds, LatchedTopicReachesLateJoiners) {
   Participant pub = Participant::create(testDomain()).value();
   Writer writer = Writer::create(pub, "test_latched", Qos::kLatched).value();

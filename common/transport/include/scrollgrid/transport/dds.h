@@ -4,11 +4,13 @@
 // writers belong to it. Not copyable; movable. Thread-safe as the C API is.
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "scrollgrid/base/status.h"
+#include "scrollgrid/transport/faults.h"
 
 namespace scrollgrid::transport {
 
@@ -35,13 +37,6 @@ class Participant {
   Participant(std::int32_t handle, int domain) : handle_(handle), domain_(domain) {}
   std::int32_t handle_ = 0;
   int domain_ = 0;
-};
-
-struct Received {
-  std::uint64_t seq = 0;
-  std::int64_t publish_ns = 0;
-  std::int64_t receive_ns = 0;  // CLOCK_REALTIME when taken
-  std::vector<std::uint8_t> payload;
 };
 
 class Writer {
@@ -79,8 +74,12 @@ class Reader {
 
   // Waits up to timeout_ms for data (0: no wait); true when data is available.
   bool wait(int timeout_ms);
-  // Takes every available sample, oldest first.
+  // Takes every available sample, oldest first (after the injected faults, if any).
   std::vector<Received> takeAll();
+  // Injects faults into what takeAll returns (faults.h); replaces an earlier spec, keeping held samples.
+  void setFaults(const FaultSpec& spec);
+  // What was injected; nullptr without faults.
+  const FaultCounters* faultCounters() const;
   int matchedWriters() const;
   const std::string& topic() const { return topic_; }
 
@@ -91,6 +90,7 @@ class Reader {
   std::int32_t handle_ = 0;
   std::int32_t waitset_ = 0;
   std::string topic_;
+  std::unique_ptr<FaultInjector> faults_;
 };
 
 // CLOCK_REALTIME in nanoseconds (the clock stamps and latencies are measured on).

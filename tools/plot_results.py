@@ -65,6 +65,8 @@ def plot_flight(directory):
     ax.plot(xs, ys, color="#d32f2f", lw=1.5, label="flown path")
     if xs:
         ax.plot(xs[0], ys[0], "ko", label="start")
+    if "goal_m" in summary:
+        ax.plot(summary["goal_m"][0], summary["goal_m"][1], "*", color="#d32f2f", ms=14, label="goal")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")

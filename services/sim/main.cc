@@ -32,8 +32,9 @@ void writeResults(const std::string& dir, const SimNode& node, const std::vector
        << ", \"min_tree_clearance_m\": " << m.min_tree_clearance_m
        << ", \"mission_m\": " << node.mission().distanceM() << ", \"frames\": " << node.stats().frames
        << ", \"trajectories\": " << node.stats().trajectories << ", \"invalid\": " << health.invalid
-       << ", \"altitude_m\": " << node.mission().start_m.z() << ", \"map\": \"pipeline\", \"planner\": \""
-       << planners << "\""
+       << ", \"altitude_m\": " << node.mission().start_m.z() << ", \"goal_m\": [" << node.mission().goal_m.x()
+       << ", " << node.mission().goal_m.y() << ", " << node.mission().goal_m.z() << "]"
+       << ", \"map\": \"pipeline\", \"planner\": \"" << planners << "\""
        << ", \"max_velocity_m_s\": " << max_velocity_m_s << ", \"latency_ms\": " << latencyJson(health)
        << "}\n";
   std::ofstream p(std::filesystem::path(dir) / "path.csv");

@@ -169,6 +169,8 @@ int runFly(FlyOptions& o) {
 
   json << "{\"map\": \"" << c.map << "\", \"planner\": \"" << c.planner
        << "\", \"max_velocity_m_s\": " << c.max_velocity_m_s << ", \"altitude_m\": " << c.mission.altitude_m
+       << ", \"goal_m\": [" << r.mission.goal_m.x() << ", " << r.mission.goal_m.y() << ", "
+       << r.mission.goal_m.z() << "]"
        << ", \"outcome\": \"" << sim::toString(m.outcome) << "\", \"time_s\": " << m.outcome_time_s
        << ", \"path_length_m\": " << m.path_length_m
        << ", \"min_tree_clearance_m\": " << m.min_tree_clearance_m

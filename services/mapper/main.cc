@@ -87,8 +87,8 @@ int main(int argc, char** argv) {
         continue;
       }
       (void)b.publish(deltas, out.value().delta);
-      if (out.value().keyframe) {
-        msg::MapKeyframe& k = *out.value().keyframe;
+      if (out.value().keyframe_due) {
+        msg::MapKeyframe k = node.value().keyframe(d.header().stamp_ns());
         if (!state_file.empty()) {  // atomically: a kill mid-write leaves the previous file
           const std::string tmp = state_file + ".tmp";
           std::ofstream f(tmp, std::ios::binary | std::ios::trunc);

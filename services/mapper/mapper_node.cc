@@ -75,7 +75,7 @@ Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
   messages::toProto(delta, grid_.geometry().numLevels(), &out.delta);
   if (keyframe_requested_ || delta_seq_ % static_cast<std::uint64_t>(config_.keyframe_every) == 0) {
     keyframe_requested_ = false;
-    out.keyframe = keyframe(message.header().stamp_ns());
+    out.keyframe_due = true;
     ++stats_.keyframes;
   }
   return out;

@@ -25,7 +25,9 @@ struct MapperConfig {
 
 struct MapperOutput {
   msg::MapDelta delta;
-  std::optional<msg::MapKeyframe> keyframe;
+  // A keyframe is due (periodic or requested): the caller publishes the delta first, then
+  // keyframe(stamp), so that making the keyframe does not delay the delta.
+  bool keyframe_due = false;
 };
 
 struct MapperStats {
@@ -47,7 +49,7 @@ class MapperNode {
   // Restores the grid from a keyframe (a restarted mapper continues the map it had); the grid is
   // unchanged on error.
   Status restore(const msg::MapKeyframe& keyframe);
-  // A keyframe request: the next output carries a keyframe.
+  // A keyframe request: the next output has keyframe_due.
   void requestKeyframe() { keyframe_requested_ = true; }
   // The current grid as a keyframe message.
   msg::MapKeyframe keyframe(std::int64_t stamp_ns) const;

@@ -77,15 +77,16 @@ struct Pipeline {
   sim::RunOutcome step(int k, bool lose_delta = false, bool lose_field = false) {
     const sim::RunOutcome outcome = sim.advanceTo(k * 0.05);
     EXPECT_TRUE(planner.onOdometry(wire(sim.odometry())).isOk());
-    Result<MapperOutput> out = mapper.onDisparity(wire(sim.renderDisparity()));
+    const msg::Disparity image = wire(sim.renderDisparity());
+    Result<MapperOutput> out = mapper.onDisparity(image);
     EXPECT_TRUE(out.isOk()) << out.status().message();
     if (!out) return outcome;
     if (!lose_delta) {
       EXPECT_TRUE(edt.onDelta(wire(out.value().delta)).isOk());
     }
     if (edt.needsKeyframe()) mapper.requestKeyframe();
-    if (out.value().keyframe) {
-      EXPECT_TRUE(edt.onKeyframe(wire(*out.value().keyframe)).isOk());
+    if (out.value().keyframe_due) {
+      EXPECT_TRUE(edt.onKeyframe(wire(mapper.keyframe(image.header().stamp_ns()))).isOk());
     }
     if (k % 2 == 0) {
       if (planner.needsFullField()) edt.requestFullField();  // the field_request topic

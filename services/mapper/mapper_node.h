@@ -6,7 +6,6 @@
 // service main moves the messages (services/mapper/main.cc), tests call the node directly.
 
 #include <cstdint>
-#include <optional>
 #include <string>
 
 #include "scrollgrid/messages.pb.h"

@@ -110,10 +110,6 @@ class Bus {
 
   // Publishes a serialized message.
   Status publish(transport::Writer& writer, const google::protobuf::Message& message);
-  // Moves `bytes` through the topic's ring when shared memory is on (fills *ref, returns true); false
-  // when it is off, and an error when the ring fails: the caller then sends the bytes inline.
-  Result<bool> putBulk(const std::string& topic, std::span<const std::uint8_t> bytes,
-                       std::uint64_t slot_bytes, msg::BulkRef* ref);
   // Publishes *message with its bulk array `bytes`: through the writer's topic's ring when shared memory
   // is on (the message gets the BulkRef and clear_inline(*message) drops its inline copy), inline when it
   // is off or the ring fails (logged).
@@ -135,6 +131,10 @@ class Bus {
   void publishHealth(const Health& health, double uptime_s);
 
  private:
+  // Moves `bytes` through the topic's ring when shared memory is on (fills *ref, returns true); false
+  // when it is off, and an error when the ring fails: the caller then sends the bytes inline.
+  Result<bool> putBulk(const std::string& topic, std::span<const std::uint8_t> bytes,
+                       std::uint64_t slot_bytes, msg::BulkRef* ref);
   Bus(std::string process, transport::Participant participant, bool shm, int domain,
       std::map<std::string, transport::FaultSpec> faults)
       : process_(std::move(process)),

@@ -1,6 +1,6 @@
 // scrollgrid latency: per-hop transport latency between two processes on this host, the way the services
 // move data: a payload inline in a DDS sample (UDP over loopback, fragmented when large) or through a
-// shared-memory ring with a DDS descriptor (services/runtime Bus::putBulk / getBulk). The receiver is a
+// shared-memory ring with a DDS descriptor (services/runtime Bus::publishBulk / getBulk). The receiver is a
 // child process; latency is from just before the sender writes (ring and sample) to the moment the
 // receiver holds a verified copy. Prints p50 / p99 / max per transport and payload size.
 

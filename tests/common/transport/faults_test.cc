@@ -3,11 +3,11 @@
 
 #include "scrollgrid/transport/faults.h"
 
-#include <gtest/gtest.h>
-
 #include <algorithm>
 #include <cmath>
 #include <map>
+
+#include <gtest/gtest.h>
 
 namespace scrollgrid::transport {
 namespace {
@@ -30,7 +30,8 @@ void expectBinomial(std::uint64_t count, int n, double p) {
 }
 
 TEST(Faults, ParsesSpecsAndRejectsBadOnes) {
-  auto ok = parseFaultSpecs("map_delta:drop=0.3,burst=10; edt_update:delay_ms=20,jitter_ms=5;*:duplicate=0.1");
+  auto ok =
+      parseFaultSpecs("map_delta:drop=0.3,burst=10; edt_update:delay_ms=20,jitter_ms=5;*:duplicate=0.1");
   ASSERT_TRUE(ok.isOk()) << ok.status().message();
   EXPECT_EQ(ok.value().at("map_delta").drop, 0.3);
   EXPECT_EQ(ok.value().at("map_delta").burst, 10);
@@ -39,9 +40,10 @@ TEST(Faults, ParsesSpecsAndRejectsBadOnes) {
   EXPECT_EQ(faultSpecFor(ok.value(), "scrollgrid/trajectory")->duplicate, 0.1);  // "*"
   EXPECT_FALSE(faultSpecFor(parseFaultSpecs("a:drop=1").value(), "b").has_value());
   EXPECT_TRUE(parseFaultSpecs("").isOk());
-  for (const char* bad : {"map_delta", "map_delta:drop", "map_delta:drop=x", "map_delta:drop=1.5",
-                          "map_delta:drop=-0.1", "map_delta:burst=0", "map_delta:burst=2.5", "map_delta:fly=1",
-                          "map_delta:delay_ms=-1", "a:drop=0.1;a:drop=0.2", ":drop=0.1", "a:drop=nan"}) {
+  for (const char* bad :
+       {"map_delta", "map_delta:drop", "map_delta:drop=x", "map_delta:drop=1.5", "map_delta:drop=-0.1",
+        "map_delta:burst=0", "map_delta:burst=2.5", "map_delta:fly=1", "map_delta:delay_ms=-1",
+        "a:drop=0.1;a:drop=0.2", ":drop=0.1", "a:drop=nan"}) {
     EXPECT_FALSE(parseFaultSpecs(bad).isOk()) << bad;
   }
 }

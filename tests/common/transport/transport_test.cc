@@ -107,7 +107,8 @@ TEST(Dds, ReaderInjectsFaults) {
   reader.setFaults(spec);
   ASSERT_TRUE(waitFor([&] { return writer.matchedReaders() == 1 && reader.matchedWriters() == 1; }, 5000));
   // 30: within the reliable topics' history of 32, so DDS itself keeps every sample.
-  for (int i = 0; i < 30; ++i) ASSERT_TRUE(writer.write(randomBytes(64, static_cast<std::uint64_t>(i))).isOk());
+  for (int i = 0; i < 30; ++i)
+    ASSERT_TRUE(writer.write(randomBytes(64, static_cast<std::uint64_t>(i))).isOk());
   std::vector<Received> got;
   ASSERT_TRUE(waitFor(
       [&] {

@@ -3,7 +3,9 @@
 // Incremental: one camera frame of changes (its scroll and flipped cells) per iteration.
 // Query: the planner's pattern, 13 control points x 10 samples per segment, distance and gradient.
 
+#include <algorithm>
 #include <array>
+#include <chrono>
 #include <map>
 #include <string>
 #include <vector>
@@ -59,6 +61,7 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
   std::array<double, 3> pass_ms{};
   std::array<long long, 3> pass_vertices{};
   edt::MapDelta delta;
+  std::vector<double> frame_ms;  // per frame, for the tail: p50, p99 and max over all timed frames
   for (auto _ : state) {
     state.PauseTiming();
     if (k == static_cast<int>(frames.size())) {
@@ -72,8 +75,11 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
     delta.addUpdate(g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value());
     flips += static_cast<long long>(delta.changes.size());
     state.ResumeTiming();
+    const auto t0 = std::chrono::steady_clock::now();
     auto mask = sut.update(g, delta);
     benchmark::DoNotOptimize(mask.isOk());
+    frame_ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
     vertices += sut.lastStats().vertices;
     lines += sut.lastStats().lines;
     for (int i = 0; i < 3; ++i) {
@@ -95,6 +101,11 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
   state.counters["lines"] =
       benchmark::Counter(static_cast<double>(lines), benchmark::Counter::kAvgIterations);
   state.counters["bytes"] = static_cast<double>(sut.allocatedBytes());
+  std::sort(frame_ms.begin(), frame_ms.end());
+  auto quantile = [&](double q) { return frame_ms[static_cast<std::size_t>(q * (frame_ms.size() - 1))]; };
+  state.counters["frame_p50_ms"] = quantile(0.5);
+  state.counters["frame_p99_ms"] = quantile(0.99);
+  state.counters["frame_max_ms"] = frame_ms.back();
 }
 
 // 13 control points, 10 samples per segment: 130 distance + gradient queries along the path ahead.

@@ -24,7 +24,8 @@ endforeach()
 file(GLOB SERVICE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/services/*_test.cc)
 if(SERVICE_TESTS)
   add_executable(test_services ${SERVICE_TESTS})
-  target_link_libraries(test_services PRIVATE scrollgrid_service_nodes scrollgrid_test_support GTest::gtest_main
+  target_link_libraries(test_services PRIVATE scrollgrid_service_nodes scrollgrid_service_runtime
+                                              scrollgrid_test_support GTest::gtest_main
                                               scrollgrid_options)
   add_test(NAME services COMMAND test_services)
 endif()

@@ -62,29 +62,99 @@ Result<ConfigSection> ConfigSection::load(const CLI::App& app, const std::string
   return ConfigSection(app, yaml.value()[process]);
 }
 
-Result<std::unique_ptr<Bus>> Bus::create(const std::string& process, const CommonOptions& options) {
-  std::map<std::string, transport::FaultSpec> faults;
+namespace {
+
+// A YAML map topic -> {key: value} in the text format of transport/faults.h.
+Result<std::string> faultText(const YAML::Node& node, const std::string& where) {
+  if (!node) return std::string();
+  if (!node.IsMap()) return Status::invalid(where + ": faults must map topics to {key: value}");
+  std::string text;
+  for (const auto& topic : node) {
+    if (!topic.second.IsMap())
+      return Status::invalid(where + ": faults." + topic.first.as<std::string>() + " must be a map");
+    text += topic.first.as<std::string>() + ":";
+    for (const auto& kv : topic.second)
+      text += kv.first.as<std::string>() + "=" + kv.second.as<std::string>() + ",";
+    text += ";";
+  }
+  return text;
+}
+
+}  // namespace
+
+Result<std::map<std::string, transport::FaultSpec>> faultSpecsAtStart(const std::string& process,
+                                                                      const std::string& config_path) {
+  std::map<std::string, transport::FaultSpec> specs;
+  Result<YAML::Node> yaml = loadYaml(config_path);
+  if (!yaml) return yaml.status();
+  for (const YAML::Node& node : {yaml.value()["faults"], yaml.value()[process]["faults"]}) {
+    Result<std::string> text = faultText(node, "config " + config_path);
+    if (!text) return text.status();
+    Result<std::map<std::string, transport::FaultSpec>> parsed = transport::parseFaultSpecs(text.value());
+    if (!parsed) return Status::invalid("config " + config_path + ": " + parsed.status().message());
+    for (auto& [topic, spec] : parsed.value()) specs[topic] = spec;
+  }
   if (const char* f = std::getenv("SCROLLGRID_FAULTS"); f != nullptr && *f != 0) {
     Result<std::map<std::string, transport::FaultSpec>> parsed = transport::parseFaultSpecs(f);
     if (!parsed) return Status::invalid("SCROLLGRID_FAULTS: " + parsed.status().message());
-    faults = std::move(parsed).value();
-    spdlog::warn("injecting faults: {}", f);
+    specs = std::move(parsed).value();
+  }
+  return specs;
+}
+
+Result<std::unique_ptr<Bus>> Bus::create(const std::string& process, const CommonOptions& options) {
+  Result<std::map<std::string, transport::FaultSpec>> faults =
+      faultSpecsAtStart(process, options.config_path);
+  if (!faults) return faults.status();
+  for (const auto& [topic, spec] : faults.value()) {
+    if (spec.active()) spdlog::warn("injecting faults on {}", topic);
   }
   Result<transport::Participant> p = transport::Participant::create(options.domain);
   if (!p) return p.status();
-  auto bus = std::unique_ptr<Bus>(
-      new Bus(process, std::move(p).value(), options.shared_memory, options.domain, std::move(faults)));
+  auto bus = std::unique_ptr<Bus>(new Bus(process, std::move(p).value(), options.shared_memory,
+                                          options.domain, std::move(faults).value()));
   Result<transport::Writer> w =
       transport::Writer::create(bus->participant_, topics::kHealth, transport::Qos::kReliable);
   if (!w) return w.status();
   bus->health_writer_.emplace(std::move(w).value());
+  Result<transport::Reader> control =
+      transport::Reader::create(bus->participant_, topics::kFaultControl, transport::Qos::kReliable);
+  if (!control) return control.status();
+  bus->fault_control_.emplace(std::move(control).value());
   return bus;
 }
 
 transport::Reader Bus::reader(const std::string& topic, transport::Qos qos) {
   transport::Reader r = transport::Reader::create(participant_, topic, qos).value();
-  if (std::optional<transport::FaultSpec> f = transport::faultSpecFor(faults_, topic)) r.setFaults(*f);
+  std::shared_ptr<transport::FaultInjector> injector = r.sharedFaults();
+  injector->setSpec(transport::faultSpecFor(faults_, topic).value_or(transport::FaultSpec{}));
+  injectors_.emplace_back(topic, injector);
   return r;
+}
+
+void Bus::applyFaults() {
+  for (const auto& [topic, weak] : injectors_) {
+    if (std::shared_ptr<transport::FaultInjector> injector = weak.lock())
+      injector->setSpec(transport::faultSpecFor(faults_, topic).value_or(transport::FaultSpec{}));
+  }
+}
+
+void Bus::pollFaultControl(Health* health) {
+  if (!fault_control_) return;
+  for (const msg::FaultControl& c :
+       takeMessages<msg::FaultControl>(*fault_control_, health, &fault_control_seq_)) {
+    if (!c.process().empty() && c.process() != "*" && c.process() != process_) continue;
+    Result<std::map<std::string, transport::FaultSpec>> parsed = transport::parseFaultSpecs(c.spec());
+    if (!parsed) {
+      ++health->invalid;
+      health->last_error = "fault_control: " + parsed.status().message();
+      spdlog::warn("ignored fault control: {}", parsed.status().message());
+      continue;
+    }
+    faults_ = std::move(parsed).value();
+    applyFaults();
+    spdlog::warn("faults now: {}", c.spec().empty() ? "none" : c.spec());
+  }
 }
 
 Status Bus::publish(transport::Writer& writer, const google::protobuf::Message& message) {
@@ -126,7 +196,8 @@ Status Bus::getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out) {
   return readers_[ref.segment()].read(d, out);
 }
 
-void Bus::publishHealth(const Health& health, double uptime_s) {
+void Bus::publishHealth(Health& health, double uptime_s) {
+  pollFaultControl(&health);
   msg::Health h;
   messages::fillHeader(h.mutable_header(), transport::nowNs(), ++health_seq_, "world", process_);
   h.set_process(process_);

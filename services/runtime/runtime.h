@@ -101,9 +101,12 @@ class Bus {
   static Result<std::unique_ptr<Bus>> create(const std::string& process, const CommonOptions& options);
 
   transport::Participant& participant() { return participant_; }
-  // A reader on topic with the faults SCROLLGRID_FAULTS gives it (transport/faults.h); aborts with the
-  // reason when DDS cannot make one.
+  // A reader on topic with the faults the configuration gives it (faultSpecsAtStart), which a
+  // FaultControl message can change while it runs; aborts with the reason when DDS cannot make one.
   transport::Reader reader(const std::string& topic, transport::Qos qos);
+  // Applies the FaultControl messages (topic fault_control) addressed to this process to all of its
+  // readers; publishHealth calls it. A bad spec is counted in health.invalid and logged; the faults stay.
+  void pollFaultControl(Health* health);
   const std::string& process() const { return process_; }
   bool sharedMemory() const { return shared_memory_; }
   int domain() const { return domain_; }
@@ -128,7 +131,8 @@ class Bus {
   // Reads a BulkRef's payload.
   Status getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out);
 
-  void publishHealth(const Health& health, double uptime_s);
+  // Publishes health and applies fault control (pollFaultControl).
+  void publishHealth(Health& health, double uptime_s);
 
  private:
   // Moves `bytes` through the topic's ring when shared memory is on (fills *ref, returns true); false
@@ -142,6 +146,7 @@ class Bus {
         shared_memory_(shm),
         domain_(domain),
         faults_(std::move(faults)) {}
+  void applyFaults();
 
   std::string process_;
   transport::Participant participant_;
@@ -152,7 +157,17 @@ class Bus {
   std::optional<transport::Writer> health_writer_;
   std::uint64_t health_seq_ = 0;
   std::map<std::string, transport::FaultSpec> faults_;
+  // Every reader's injector, to change its spec while it runs.
+  std::vector<std::pair<std::string, std::weak_ptr<transport::FaultInjector>>> injectors_;
+  std::optional<transport::Reader> fault_control_;
+  std::uint64_t fault_control_seq_ = 0;
 };
+
+// The fault specs a process starts with: the YAML file's top-level "faults" map, then its own section's
+// (entries for the same topic replace), then SCROLLGRID_FAULTS (replaces all). In YAML a topic (last
+// part, or "*") maps to the keys of transport/faults.h: {drop: 0.1, burst: 10}.
+Result<std::map<std::string, transport::FaultSpec>> faultSpecsAtStart(const std::string& process,
+                                                                      const std::string& config_path);
 
 // "scrollgrid/map_delta" -> "map_delta".
 std::string topicName(const std::string& topic);
@@ -163,7 +178,7 @@ std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint
   std::vector<M> out;
   LatencyStats* latency = nullptr;
   std::vector<transport::Received> taken = reader.takeAll();
-  if (const transport::FaultCounters* f = reader.faultCounters())
+  if (const transport::FaultCounters* f = reader.faultCounters(); f != nullptr && f->any())
     health->faults[topicName(reader.topic())] = *f;
   for (transport::Received& r : taken) {
     ++health->received;
@@ -204,6 +219,7 @@ inline constexpr const char* kEdtUpdate = "scrollgrid/edt_update";
 inline constexpr const char* kTrajectory = "scrollgrid/trajectory";
 inline constexpr const char* kGoal = "scrollgrid/goal";
 inline constexpr const char* kHealth = "scrollgrid/health";
+inline constexpr const char* kFaultControl = "scrollgrid/fault_control";
 }  // namespace topics
 
 }  // namespace scrollgrid::services

@@ -15,5 +15,6 @@ void addFlyCommand(CLI::App& app, std::function<int()>* run);
 void addTrialsCommand(CLI::App& app, std::function<int()>* run);
 void addTimingCommand(CLI::App& app, std::function<int()>* run);
 void addLatencyCommand(CLI::App& app, std::function<int()>* run);
+void addInjectCommand(CLI::App& app, std::function<int()>* run);
 
 }  // namespace scrollgrid::tools

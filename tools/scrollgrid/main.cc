@@ -16,6 +16,7 @@ int main(int argc, char** argv) {
   scrollgrid::tools::addTrialsCommand(app, &run);
   scrollgrid::tools::addTimingCommand(app, &run);
   scrollgrid::tools::addLatencyCommand(app, &run);
+  scrollgrid::tools::addInjectCommand(app, &run);
   CLI11_PARSE(app, argc, argv);
   return run ? run() : 1;
 }

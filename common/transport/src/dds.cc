@@ -191,8 +191,13 @@ void Reader::setFaults(const FaultSpec& spec) {
   if (faults_) {
     faults_->setSpec(spec);
   } else {
-    faults_ = std::make_unique<FaultInjector>(spec);
+    faults_ = std::make_shared<FaultInjector>(spec);
   }
+}
+
+std::shared_ptr<FaultInjector> Reader::sharedFaults() {
+  if (!faults_) faults_ = std::make_shared<FaultInjector>(FaultSpec{});
+  return faults_;
 }
 
 const FaultCounters* Reader::faultCounters() const { return faults_ ? &faults_->counters() : nullptr; }

@@ -45,6 +45,11 @@ Status FaultSpec::validate() const {
   return Status::ok();
 }
 
+bool FaultSpec::active() const {
+  return drop > 0.0 || delay_ms > 0.0 || jitter_ms > 0.0 || duplicate > 0.0 || reorder > 0.0 ||
+         truncate > 0.0 || corrupt > 0.0;
+}
+
 Result<std::map<std::string, FaultSpec>> parseFaultSpecs(std::string_view text) {
   std::map<std::string, FaultSpec> out;
   for (std::string_view entry : split(text, ';')) {

@@ -80,6 +80,9 @@ class Reader {
   void setFaults(const FaultSpec& spec);
   // What was injected; nullptr without faults.
   const FaultCounters* faultCounters() const;
+  // The reader's injector (made, passing everything, when there is none), so that its spec can be
+  // changed while the reader is in use; only from the thread that calls takeAll.
+  std::shared_ptr<FaultInjector> sharedFaults();
   int matchedWriters() const;
   const std::string& topic() const { return topic_; }
 
@@ -90,7 +93,7 @@ class Reader {
   std::int32_t handle_ = 0;
   std::int32_t waitset_ = 0;
   std::string topic_;
-  std::unique_ptr<FaultInjector> faults_;
+  std::shared_ptr<FaultInjector> faults_;
 };
 
 // CLOCK_REALTIME in nanoseconds (the clock stamps and latencies are measured on).

@@ -12,7 +12,8 @@
 //   truncate=P          payload cut to a random shorter length
 //   corrupt=P           one random byte of the payload flipped
 //   seed=S              of the draws (default 1): the same spec and input give the same faults
-// The services read the spec from SCROLLGRID_FAULTS (services/runtime).
+// The services take specs from the YAML configuration ("faults", per process), SCROLLGRID_FAULTS (wins)
+// and, while running, the fault_control topic (`scrollgrid inject`); services/runtime.
 
 #include <cstdint>
 #include <map>
@@ -34,6 +35,7 @@ struct FaultSpec {
   double duplicate = 0.0, reorder = 0.0, truncate = 0.0, corrupt = 0.0;
   std::uint64_t seed = 1;
   Status validate() const;
+  bool active() const;  // injects anything at all
 };
 
 // Topic (last part, or "*") -> spec. Errors name the entry and the problem.
@@ -44,6 +46,7 @@ std::optional<FaultSpec> faultSpecFor(const std::map<std::string, FaultSpec>& sp
 
 struct FaultCounters {
   std::uint64_t dropped = 0, delayed = 0, duplicated = 0, reordered = 0, truncated = 0, corrupted = 0;
+  bool any() const { return dropped + delayed + duplicated + reordered + truncated + corrupted > 0; }
 };
 
 class FaultInjector {

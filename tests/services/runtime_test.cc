@@ -1,0 +1,120 @@
+// The services' runtime: fault specs from YAML and the environment at start, and changed while running
+// through fault_control.
+
+#include "runtime/runtime.h"
+
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <thread>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include "scrollgrid/messages/codec.h"
+
+namespace scrollgrid::services {
+namespace {
+
+int testDomain() { return 100 + static_cast<int>((getpid() + 37) % 100); }
+
+std::string writeYaml(const std::string& text) {
+  const std::string path = "/tmp/scrollgrid_runtime_test_" + std::to_string(getpid()) + ".yaml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(Runtime, FaultSpecsComeFromYamlThenTheProcessSectionThenTheEnvironment) {
+  unsetenv("SCROLLGRID_FAULTS");
+  const std::string path = writeYaml(
+      "faults:\n  map_delta: {drop: 0.1, burst: 10}\n  '*': {delay_ms: 2}\n"
+      "edt:\n  faults:\n    map_delta: {drop: 0.5}\n");
+  auto edt = faultSpecsAtStart("edt", path);
+  ASSERT_TRUE(edt.isOk()) << edt.status().message();
+  EXPECT_DOUBLE_EQ(edt.value().at("map_delta").drop, 0.5);  // the section's entry replaces the top one
+  EXPECT_EQ(edt.value().at("map_delta").burst, 1);
+  EXPECT_DOUBLE_EQ(edt.value().at("*").delay_ms, 2.0);
+  auto mapper = faultSpecsAtStart("mapper", path);
+  ASSERT_TRUE(mapper.isOk());
+  EXPECT_DOUBLE_EQ(mapper.value().at("map_delta").drop, 0.1);
+  EXPECT_EQ(mapper.value().at("map_delta").burst, 10);
+
+  setenv("SCROLLGRID_FAULTS", "trajectory:drop=0.3", 1);
+  auto env = faultSpecsAtStart("edt", path);
+  unsetenv("SCROLLGRID_FAULTS");
+  ASSERT_TRUE(env.isOk());
+  EXPECT_EQ(env.value().size(), 1u);
+  EXPECT_DOUBLE_EQ(env.value().at("trajectory").drop, 0.3);
+
+  for (const char* bad : {"faults: [1, 2]\n", "faults:\n  map_delta: {drop: 2}\n",
+                          "faults:\n  map_delta: {dorp: 0.1}\n", "faults:\n  map_delta: 0.1\n"}) {
+    EXPECT_FALSE(faultSpecsAtStart("edt", writeYaml(bad)).isOk()) << bad;
+  }
+  std::remove(path.c_str());
+}
+
+bool waitFor(const std::function<bool()>& done, int ms) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
+  while (std::chrono::steady_clock::now() < end) {
+    if (done()) return true;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return done();
+}
+
+TEST(Runtime, FaultControlChangesTheFaultsOfARunningProcess) {
+  unsetenv("SCROLLGRID_FAULTS");
+  CommonOptions o;
+  o.domain = testDomain();
+  std::unique_ptr<Bus> bus = Bus::create("edt", o).value();
+  transport::Reader reader = bus->reader("scrollgrid/test_control", transport::Qos::kReliable);
+  transport::Participant other = transport::Participant::create(o.domain).value();
+  transport::Writer data =
+      transport::Writer::create(other, "scrollgrid/test_control", transport::Qos::kReliable).value();
+  transport::Writer control =
+      transport::Writer::create(other, topics::kFaultControl, transport::Qos::kReliable).value();
+  ASSERT_TRUE(waitFor([&] { return data.matchedReaders() == 1 && control.matchedReaders() == 1; }, 5000));
+  const std::vector<std::uint8_t> payload(16, 7);
+  Health health;
+  auto sendAndCount = [&](int n) {
+    for (int i = 0; i < n; ++i) EXPECT_TRUE(data.write(payload).isOk());
+    std::size_t got = 0;
+    waitFor(
+        [&] {
+          got += reader.takeAll().size();
+          const transport::FaultCounters* f = reader.faultCounters();
+          return got + (f ? f->dropped : 0) >= static_cast<std::size_t>(n);
+        },
+        3000);
+    return got;
+  };
+  auto sendControl = [&](const std::string& process, const std::string& spec) {
+    msg::FaultControl c;
+    c.set_process(process);
+    c.set_spec(spec);
+    const std::string bytes = c.SerializeAsString();
+    EXPECT_TRUE(control.write({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()}).isOk());
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    bus->pollFaultControl(&health);
+  };
+  EXPECT_EQ(sendAndCount(10), 10u);  // no faults yet
+
+  sendControl("edt", "test_control:drop=1");
+  EXPECT_EQ(sendAndCount(10), 0u);
+  EXPECT_EQ(reader.faultCounters()->dropped, 10u);
+
+  sendControl("mapper", "");  // addressed to another process: ignored
+  EXPECT_EQ(sendAndCount(5), 0u);
+
+  const std::uint64_t invalid = health.invalid;
+  sendControl("*", "test_control:drop=7");  // rejected, counted; the faults stay
+  EXPECT_EQ(health.invalid, invalid + 1);
+  EXPECT_EQ(sendAndCount(5), 0u);
+
+  sendControl("*", "");  // every process: no faults
+  EXPECT_EQ(sendAndCount(10), 10u);
+  EXPECT_EQ(reader.faultCounters()->dropped, 20u);
+}
+
+}  // namespace
+}  // namespace scrollgrid::services

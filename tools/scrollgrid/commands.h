@@ -16,5 +16,6 @@ void addTrialsCommand(CLI::App& app, std::function<int()>* run);
 void addTimingCommand(CLI::App& app, std::function<int()>* run);
 void addLatencyCommand(CLI::App& app, std::function<int()>* run);
 void addInjectCommand(CLI::App& app, std::function<int()>* run);
+void addFaultsCommand(CLI::App& app, std::function<int()>* run);
 
 }  // namespace scrollgrid::tools

@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   scrollgrid::tools::addTimingCommand(app, &run);
   scrollgrid::tools::addLatencyCommand(app, &run);
   scrollgrid::tools::addInjectCommand(app, &run);
+  scrollgrid::tools::addFaultsCommand(app, &run);
   CLI11_PARSE(app, argc, argv);
   return run ? run() : 1;
 }

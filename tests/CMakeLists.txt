@@ -34,6 +34,10 @@ endif()
 add_test(NAME integration COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/pipeline_test.sh
                                   $<TARGET_FILE:service_sim>)
 set_tests_properties(integration PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+# The pipeline across two network namespaces (tools/two_hosts.sh); skipped where they cannot be made.
+add_test(NAME two_hosts COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/integration/two_hosts_test.sh
+                                $<TARGET_FILE:service_sim>)
+set_tests_properties(two_hosts PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
 
 if(SCROLLGRID_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)

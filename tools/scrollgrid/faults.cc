@@ -31,9 +31,11 @@ struct FaultsOptions {
   int jobs = 2;
 };
 
-// "drop30": 30 % independent drops; "burst10": bursts of 10 starting with probability 0.05.
+// "drop30": 30 % independent drops; "burst10": bursts of 10 starting with probability 0.05; "none":
+// no faults (the baseline of the same flights).
 Result<transport::FaultSpec> modeSpec(const std::string& mode) {
   transport::FaultSpec s;
+  if (mode == "none") return s;
   if (mode.rfind("drop", 0) == 0) {
     s.drop = std::atof(mode.c_str() + 4) / 100.0;
   } else if (mode.rfind("burst", 0) == 0) {
@@ -185,7 +187,7 @@ void addFaultsCommand(CLI::App& app, std::function<int()>* run) {
   cmd->add_option("--density", o->density, "Trees per m^2")->check(CLI::Range(0.0, 0.2));
   cmd->add_option("--planner", o->planner, "ewok | guided");
   cmd->add_option("--links", o->links, "Links to fault, one at a time")->delimiter(',');
-  cmd->add_option("--modes", o->modes, "dropNN (NN %) or burstN (bursts of N)")->delimiter(',');
+  cmd->add_option("--modes", o->modes, "dropNN (NN %), burstN (bursts of N) or none")->delimiter(',');
   cmd->add_option("--from", o->from_s, "Faults start (s of flight)");
   cmd->add_option("--until", o->until_s, "Faults stop (s of flight)");
   cmd->add_option("--jobs", o->jobs, "Flights in parallel")->check(CLI::Range(1, 64));

@@ -499,7 +499,7 @@ bool castMultiresVoxelTraversal(const grid::Geometry& geometry, const grid::Poin
   // All state in scalars (x, y, z): indexing arrays by the chosen axis would put a store-to-load round trip
   // on the loop-carried path. An axis that does not move has its next boundary at kNever, finite so that
   // multiplying it by a 0/1 selector stays finite.
-  constexpr double kNever = 1e300;
+  static constexpr double kNever = 1e300;
   const double dqx = q1[0] - q0[0];
   const double dqy = q1[1] - q0[1];
   const double dqz = q1[2] - q0[2];

@@ -37,6 +37,10 @@ packages=(
   cyclonedds-dev cyclonedds-tools libiceoryx-binding-c-dev iceoryx
   # Process supervision of the pipeline (deploy/supervisord.conf).
   supervisor
+  # Fuzzing of the decoders (tools/fuzz.sh, tests/fuzz): clang with its libFuzzer runtime.
+  clang libclang-rt-14-dev
+  # Two-host tests in network namespaces (tools/two_hosts.sh): ip from iproute2.
+  iproute2
 )
 if [[ -n ${SCROLLGRID_EXTRA_PACKAGES:-} ]]; then
   read -r -a extra <<<"$SCROLLGRID_EXTRA_PACKAGES"

@@ -48,6 +48,8 @@ Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
     return reject(Status::invalid("mapper: image sequence " + std::to_string(seq) + " not after " +
                                   std::to_string(last_image_seq_) + " (duplicate or reordered)"));
   }
+  if (Status s = messages::validateStampAfter(message.header().stamp_ns(), last_image_stamp_ns_); !s)
+    return reject(Status::invalid("mapper: image " + std::to_string(seq) + ": " + s.message()));
   if (last_image_seq_ != 0) stats_.dropped += seq - last_image_seq_ - 1;
   const occupancy::DisparityFrame frame{d.value().disparity_px, d.value().camera, d.value().world_T_camera};
   if (Status s = frame.validate(); !s) return reject(s);
@@ -64,6 +66,7 @@ Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
     stats_.last_error = updated.status().message();
   }
   last_image_seq_ = seq;
+  last_image_stamp_ns_ = message.header().stamp_ns();
   ++stats_.images;
   MapperOutput out;
   ++delta_seq_;

@@ -66,6 +66,7 @@ class MapperNode {
   MapperStats stats_;
   std::uint64_t delta_seq_ = 0;
   std::uint64_t last_image_seq_ = 0;
+  std::int64_t last_image_stamp_ns_ = 0;
   bool keyframe_requested_ = true;  // the first output carries one
 };
 

@@ -54,28 +54,52 @@ void setupLogging(const std::string& process, const std::string& level) {
   spdlog::set_level(spdlog::level::from_str(level));
 }
 
+Result<YAML::Node> sectionOf(const YAML::Node& doc, const std::string& key, const std::string& where) {
+  if (!doc || doc.IsNull()) return YAML::Node();
+  if (!doc.IsMap()) return Status::invalid(where + ": expected a map with a '" + key + "' section");
+  try {
+    YAML::Node section = doc[key];
+    if (section && !section.IsNull() && !section.IsMap())
+      return Status::invalid(where + ": '" + key + "' must be a map");
+    return section;
+  } catch (const YAML::Exception& e) {
+    return Status::invalid(where + ": " + e.what());
+  }
+}
+
 Result<ConfigSection> ConfigSection::load(const CLI::App& app, const std::string& process,
                                           const CommonOptions& common) {
   setupLogging(process, common.log_level);
   Result<YAML::Node> yaml = loadYaml(common.config_path);
   if (!yaml) return yaml.status();
-  return ConfigSection(app, yaml.value()[process]);
+  Result<YAML::Node> section = sectionOf(yaml.value(), process, "config " + common.config_path);
+  if (!section) return section.status();
+  return ConfigSection(app, section.value());
 }
 
 namespace {
 
 // A YAML map topic -> {key: value} in the text format of transport/faults.h.
 Result<std::string> faultText(const YAML::Node& node, const std::string& where) {
-  if (!node) return std::string();
+  if (!node || node.IsNull()) return std::string();
   if (!node.IsMap()) return Status::invalid(where + ": faults must map topics to {key: value}");
   std::string text;
-  for (const auto& topic : node) {
-    if (!topic.second.IsMap())
-      return Status::invalid(where + ": faults." + topic.first.as<std::string>() + " must be a map");
-    text += topic.first.as<std::string>() + ":";
-    for (const auto& kv : topic.second)
-      text += kv.first.as<std::string>() + "=" + kv.second.as<std::string>() + ",";
-    text += ";";
+  try {
+    for (const auto& topic : node) {
+      const std::string name = topic.first.as<std::string>();
+      if (!topic.second.IsMap() || name.find_first_of(":;") != std::string::npos)
+        return Status::invalid(where + ": faults." + name.substr(0, 40) + " must be a map of a topic");
+      text += name + ":";
+      for (const auto& kv : topic.second) {
+        const std::string key = kv.first.as<std::string>(), value = kv.second.as<std::string>();
+        if ((key + value).find_first_of(",;=:") != std::string::npos)
+          return Status::invalid(where + ": faults." + name.substr(0, 40) + ": bad entry");
+        text += key + "=" + value + ",";
+      }
+      text += ";";
+    }
+  } catch (const YAML::Exception& e) {
+    return Status::invalid(where + ": faults: " + e.what());
   }
   return text;
 }
@@ -87,8 +111,15 @@ Result<std::map<std::string, transport::FaultSpec>> faultSpecsAtStart(const std:
   std::map<std::string, transport::FaultSpec> specs;
   Result<YAML::Node> yaml = loadYaml(config_path);
   if (!yaml) return yaml.status();
-  for (const YAML::Node& node : {yaml.value()["faults"], yaml.value()[process]["faults"]}) {
-    Result<std::string> text = faultText(node, "config " + config_path);
+  const std::string where = "config " + config_path;
+  Result<YAML::Node> top = sectionOf(yaml.value(), "faults", where);
+  if (!top) return top.status();
+  Result<YAML::Node> own = sectionOf(yaml.value(), process, where);
+  if (!own) return own.status();
+  Result<YAML::Node> own_faults = sectionOf(own.value(), "faults", where + ": " + process);
+  if (!own_faults) return own_faults.status();
+  for (const YAML::Node& node : {top.value(), own_faults.value()}) {
+    Result<std::string> text = faultText(node, where);
     if (!text) return text.status();
     Result<std::map<std::string, transport::FaultSpec>> parsed = transport::parseFaultSpecs(text.value());
     if (!parsed) return Status::invalid("config " + config_path + ": " + parsed.status().message());

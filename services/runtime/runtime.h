@@ -45,14 +45,19 @@ Result<YAML::Node> loadYaml(const std::string& path);
 // node[key] as T when present, else fallback; an error when present but of the wrong type.
 template <class T>
 Status readKey(const YAML::Node& node, const std::string& key, T* out) {
-  if (!node || !node[key]) return Status::ok();
+  if (!node || node.IsNull()) return Status::ok();
+  if (!node.IsMap()) return Status::invalid("config: expected a map of keys where '" + key + "' is read");
   try {
+    if (!node[key]) return Status::ok();
     *out = node[key].as<T>();
   } catch (const YAML::Exception& e) {
     return Status::invalid("config key '" + key + "': " + e.what());
   }
   return Status::ok();
 }
+// doc[key] when doc is a map (an empty node when it has no such key or doc is empty); an error when doc
+// is something else, or doc[key] is neither a map nor empty.
+Result<YAML::Node> sectionOf(const YAML::Node& doc, const std::string& key, const std::string& where);
 
 void setupLogging(const std::string& process, const std::string& level);
 
@@ -172,7 +177,11 @@ Result<std::map<std::string, transport::FaultSpec>> faultSpecsAtStart(const std:
 // "scrollgrid/map_delta" -> "map_delta".
 std::string topicName(const std::string& topic);
 
-// Parses every sample of reader into M; invalid payloads and sequence gaps are counted in health.
+// Larger payloads are refused before parsing (a full field inline is 1.6 MB, a 752x480 pair 0.7 MB).
+inline constexpr std::size_t kMaxMessageBytes = 16u << 20;
+
+// Parses every sample of reader into M; oversized or invalid payloads and sequence gaps are counted in
+// health.
 template <class M>
 std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint64_t* last_seq) {
   std::vector<M> out;
@@ -188,6 +197,13 @@ std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint
     if (r.seq <= *last_seq) *last_seq = 0;  // the publisher restarted
     *last_seq = r.seq;
     M m;
+    if (r.payload.size() > kMaxMessageBytes) {
+      ++health->invalid;
+      health->last_error = "oversized " + m.GetTypeName() + " on " + reader.topic();
+      spdlog::warn("dropped a {} byte message on {} (more than {})", r.payload.size(), reader.topic(),
+                   kMaxMessageBytes);
+      continue;
+    }
     if (!m.ParseFromArray(r.payload.data(), static_cast<int>(r.payload.size()))) {
       ++health->invalid;
       health->last_error = "unparseable " + m.GetTypeName() + " on " + reader.topic();

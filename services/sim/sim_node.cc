@@ -107,6 +107,15 @@ Status SimNode::onTrajectory(const msg::Trajectory& message) {
     stats_.last_error = t.status().message();
     return t.status();
   }
+  // A plan reflects images the simulator took: not newer than now (one frame of slack), and a new spline
+  // cannot start far in the future.
+  const std::int64_t now_ns = messages::toNs(vehicle_->timeS());
+  if (message.header().stamp_ns() > now_ns + messages::toNs(0.1) ||
+      (t.value().reset && t.value().reset_start_time_s > vehicle_->timeS() + 10.0)) {
+    ++stats_.invalid;
+    stats_.last_error = "sim: trajectory stamped in the future";
+    return Status::invalid(stats_.last_error);
+  }
   const std::uint64_t seq = message.header().seq();
   // A new planner process starts its sequence again at 1: accept a reset from anyone, else in order.
   if (!t.value().reset && seq <= last_trajectory_seq_) {

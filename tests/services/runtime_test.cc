@@ -46,8 +46,10 @@ TEST(Runtime, FaultSpecsComeFromYamlThenTheProcessSectionThenTheEnvironment) {
   EXPECT_EQ(env.value().size(), 1u);
   EXPECT_DOUBLE_EQ(env.value().at("trajectory").drop, 0.3);
 
+  // Not maps where maps belong (a scalar or a list document, a scalar section) are errors, not crashes.
   for (const char* bad : {"faults: [1, 2]\n", "faults:\n  map_delta: {drop: 2}\n",
-                          "faults:\n  map_delta: {dorp: 0.1}\n", "faults:\n  map_delta: 0.1\n"}) {
+                          "faults:\n  map_delta: {dorp: 0.1}\n", "faults:\n  map_delta: 0.1\n", "hello\n",
+                          "[1, 2]\n", "edt: 5\n", "edt:\n  faults: x\n", "faults:\n  'a:b': {drop: 0.1}\n"}) {
     EXPECT_FALSE(faultSpecsAtStart("edt", writeYaml(bad)).isOk()) << bad;
   }
   std::remove(path.c_str());

@@ -23,7 +23,8 @@ double MultiresEdt::distanceAt(const Point3& p_m) const { return distanceAt(p_m,
 double MultiresEdt::distanceAt(const Point3& p_m, Eigen::Vector3d* gradient) const {
   const grid::Geometry& g = geometry_;
   if (gradient) gradient->setZero();
-  if (!p_m.allFinite()) return options_.truncation_m;
+  // Far outside (and beyond the range of cell indices): the truncation distance.
+  if (!p_m.allFinite() || p_m.cwiseAbs().maxCoeff() * g.finestCellInv() > 1e9) return options_.truncation_m;
   const int level = g.ownerLevelOf(p_m);
   if (level < 0) return options_.truncation_m;
   const double inv = 1.0 / g.cellSizeM(level);

@@ -13,8 +13,14 @@ constexpr std::size_t kMaxChanges = 1u << 24;
 constexpr std::size_t kMaxScrolls = 1024;
 constexpr int kMaxPoints = 4096;
 
-bool finite(const msg::Vector3& v) {
-  return std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z());
+// Positions (m) and velocities (m/s) must be finite and within 1000 km (m/s) of the origin: beyond, cell
+// indices would overflow and nothing a vehicle does is meant.
+constexpr double kMaxMagnitude = 1e6;
+bool plausible(const msg::Vector3& v) {
+  for (double x : {v.x(), v.y(), v.z()}) {
+    if (!std::isfinite(x) || std::abs(x) > kMaxMagnitude) return false;
+  }
+  return true;
 }
 
 void toProto(const Eigen::Vector3d& v, msg::Vector3* out) {
@@ -90,6 +96,15 @@ Status validateHeader(const msg::Header& h) {
   return Status::ok();
 }
 
+Status validateStampAfter(std::int64_t stamp_ns, std::int64_t last_ns, double max_ahead_s) {
+  if (last_ns == 0) return Status::ok();
+  if (stamp_ns < last_ns) return Status::invalid("stamp before the last one (reordered in time)");
+  if (static_cast<double>(stamp_ns - last_ns) > max_ahead_s * 1e9)
+    return Status::invalid("stamp more than " + std::to_string(static_cast<int>(max_ahead_s)) +
+                           " s after the last one (from the future)");
+  return Status::ok();
+}
+
 void toProto(const grid::GridConfig& c, msg::GridConfig* out) {
   out->set_num_levels(static_cast<std::uint32_t>(c.num_levels));
   out->clear_dims_cells();
@@ -121,7 +136,7 @@ void toProto(const Eigen::Isometry3d& pose, msg::Pose* out) {
 Result<Eigen::Isometry3d> fromProto(const msg::Pose& pose) {
   if (!pose.has_position_m() || !pose.has_orientation())
     return Status::invalid("pose: position and orientation required");
-  if (!finite(pose.position_m())) return Status::invalid("pose: non-finite position");
+  if (!plausible(pose.position_m())) return Status::invalid("pose: position not finite or beyond 1e6 m");
   const msg::Quaternion& q = pose.orientation();
   const Eigen::Quaterniond e(q.w(), q.x(), q.y(), q.z());
   if (!e.coeffs().allFinite() || std::abs(e.norm() - 1.0) > 1e-3) {
@@ -267,7 +282,7 @@ Result<sim::Odometry> fromProto(const msg::Odometry& m) {
   if (Status s = validateHeader(m.header()); !s) return s;
   Result<Eigen::Isometry3d> pose = fromProto(m.world_t_body());
   if (!pose) return pose.status();
-  if (!finite(m.velocity_m_s()) || !finite(m.angular_velocity_rad_s())) {
+  if (!plausible(m.velocity_m_s()) || !plausible(m.angular_velocity_rad_s())) {
     return Status::invalid("odometry: non-finite velocity");
   }
   sim::Odometry o;
@@ -449,8 +464,8 @@ void toProto(const GoalData& g, msg::Goal* out) {
 
 Result<GoalData> fromProto(const msg::Goal& m) {
   if (Status s = validateHeader(m.header()); !s) return s;
-  if (!m.has_start_m() || !m.has_goal_m() || !finite(m.start_m()) || !finite(m.goal_m())) {
-    return Status::invalid("goal: finite start and goal required");
+  if (!m.has_start_m() || !m.has_goal_m() || !plausible(m.start_m()) || !plausible(m.goal_m())) {
+    return Status::invalid("goal: start and goal must be finite and within 1e6 m");
   }
   const auto speed = [](double v) { return std::isfinite(v) && v > 0.0 && v <= 20.0; };
   if (!speed(m.speed_m_s()) || !speed(m.max_velocity_m_s())) {
@@ -488,7 +503,7 @@ Result<TrajectoryUpdate> fromProto(const msg::Trajectory& m) {
   t.reset = m.reset();
   t.reset_start_time_s = toS(m.reset_start_time_ns());
   for (const msg::Vector3& p : m.committed_m()) {
-    if (!finite(p)) return Status::invalid("trajectory: non-finite control point");
+    if (!plausible(p)) return Status::invalid("trajectory: control point not finite or beyond 1e6 m");
     t.committed_m.push_back(fromProto(p));
   }
   t.fallback = m.fallback().substr(0, 32);

@@ -26,6 +26,9 @@ void fillHeader(msg::Header* h, std::int64_t stamp_ns, std::uint64_t seq, const 
                 const std::string& source);
 // A header is valid with a positive stamp, a sequence number from 1 and a known frame.
 Status validateHeader(const msg::Header& h);
+// The next stamp of a stream whose last one was last_ns (0: none yet): not before it (reordered in
+// time) and at most max_ahead_s after it (a stamp from the future).
+Status validateStampAfter(std::int64_t stamp_ns, std::int64_t last_ns, double max_ahead_s = 10.0);
 
 // --- geometry ---
 void toProto(const grid::GridConfig& c, msg::GridConfig* out);

@@ -57,7 +57,7 @@ PY
   left=$(grep -o "shared-memory segments left: [0-9]*" "$out" | grep -o "[0-9]*$" || echo "?")
   rows+=("| $svc | 2 | $restarts | ${resyncs:-0} | ${full:-0} | $outcome after $time_s s | $clearance m | $left |")
   [[ $restarts == 2 && $outcome != collision && $left == 0 ]] || rc=1
-  [[ $rc == 0 ]] && rm -rf "$SCROLLGRID_RUN_DIR" "$out"
+  if [[ $outcome == success && $rc == 0 ]]; then rm -rf "$SCROLLGRID_RUN_DIR" "$out"; else echo "  kept $SCROLLGRID_RUN_DIR"; fi
 done
 echo
 echo "| killed | kills | restarted | EDT resyncs from keyframes | full fields requested of the EDT | flight | min clearance | segments left |"

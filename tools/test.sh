@@ -4,7 +4,8 @@
 #
 #   tools/test.sh [EXTRA CTEST ARGS...]      e.g. tools/test.sh -R grid
 #
-# Environment: SCROLLGRID_BUILD_DIR (default build), SCROLLGRID_JOBS (default 2).
+# Then the fuzz targets run briefly (tools/fuzz.sh, SCROLLGRID_FUZZ_SECONDS per target, default 10; 0
+# skips them). Environment: SCROLLGRID_BUILD_DIR (default build), SCROLLGRID_JOBS (default 2).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -13,5 +14,9 @@ tools/setup.sh
 tools/build.sh
 rc=0
 ctest --test-dir "${SCROLLGRID_BUILD_DIR:-build}" --output-on-failure -j"${SCROLLGRID_JOBS:-2}" "$@" || rc=$?
+fuzz_s=${SCROLLGRID_FUZZ_SECONDS:-10}
+if [[ $fuzz_s -gt 0 ]]; then
+  tools/fuzz.sh "$fuzz_s" || rc=1
+fi
 echo "test.sh: setup, build and tests took $((SECONDS - start)) s (exit code $rc)"
 exit "$rc"

@@ -62,6 +62,7 @@ void MultiresEdt::buildTemplates() {
       const std::size_t n = entries.size();
       t.level.resize(n);
       t.a_mem.resize(n);
+      t.a_pad.resize(n);
       t.a_grid.resize(n);
       t.a_coarse.resize(n);
       t.pos_m.resize(n);
@@ -72,6 +73,7 @@ void MultiresEdt::buildTemplates() {
         t.level[i] = static_cast<std::int8_t>(e.level);
         t.a_mem[i] = static_cast<std::uint32_t>(static_cast<std::size_t>(e.level) * g.cellsPerLevel() +
                                                 g.wrapIndex(cell));
+        t.a_pad[i] = static_cast<std::uint32_t>(padded(t.a_mem[i]));
         t.a_grid[i] = static_cast<std::uint32_t>(e.v - g.offset(e.level)[a]);
         t.a_coarse[i] = e.v >> (top - e.level);
         t.pos_m[i] = static_cast<double>(e.key - outer_lo2) * half_cell_m;
@@ -146,12 +148,14 @@ int MultiresEdt::collectLines(int pass, int gb, int gc) {
     Line& line = lines_[me];
     const int b_first = std::max(gb * (1 << (top - j)), g.offset(j)[b]);
     line.cross_mem[j] = static_cast<std::uint32_t>(g.wrapIndex(axisVector(a, 0, b, vb, c, vc)));
+    line.cross_pad[j] = static_cast<std::uint32_t>(padded(line.cross_mem[j]));
     line.cross_slab[j] = static_cast<std::uint32_t>(me * d[a]);
     line.cross_local[j] = local_offset_[pass][j] +
                           static_cast<std::uint32_t>(((vb - b_first) * d[c] + (vc - g.offset(j)[c])) * d[a]);
     for (int i = j + 1; i <= top; ++i) {
       const Line& up = lines_[parent];
       line.cross_mem[i] = up.cross_mem[i];
+      line.cross_pad[i] = up.cross_pad[i];
       line.cross_slab[i] = up.cross_slab[i];
       line.cross_local[i] = up.cross_local[i];
     }
@@ -220,11 +224,11 @@ void MultiresEdt::rebuildFinite() {
     finite_touched_[pass].clear();
     for (int j = 0; j <= top; ++j) {
       const Index3& oj = g.offset(j);
-      const float* level = grids[pass] + static_cast<std::size_t>(j) * g.cellsPerLevel();
+      const std::size_t level = static_cast<std::size_t>(j) * g.cellsPerLevel();
       for (int sx = 0; sx < d.x(); ++sx)
         for (int sy = 0; sy < d.y(); ++sy)
           for (int sz = 0; sz < d.z(); ++sz) {
-            if (level[g.wrapIndex(Index3(sx, sy, sz))] >= trunc_sq_m2_) continue;
+            if (grids[pass][padded(level + g.wrapIndex(Index3(sx, sy, sz)))] >= trunc_sq_m2_) continue;
             const Index3 v(oj.x() + ((sx - oj.x()) & (d.x() - 1)), oj.y() + ((sy - oj.y()) & (d.y() - 1)),
                            oj.z() + ((sz - oj.z()) & (d.z() - 1)));
             finite_[pass][g.wrapIndex(grid::parentOf(v, top - j))] = 1;
@@ -389,7 +393,9 @@ void MultiresEdt::copyRow(int pass, int gb, const float* from, float* to, bool t
         const std::size_t row = static_cast<std::size_t>(vb - lo) * d[c] * d[a] + ag;
         const int c0 = oj[c] & (d[c] - 1);
         for (int cg = 0; cg < d[c]; ++cg) {
-          const std::size_t gi = base + ((c0 + cg) & (d[c] - 1));
+          // The x pass's grids are both per-axis grids (padded); the y pass reads one, writes dist_sq_.
+          const std::size_t slot = base + ((c0 + cg) & (d[c] - 1));
+          const std::size_t gi = options_.incremental && (pass == 1 || to_local) ? padded(slot) : slot;
           const std::size_t li = row + static_cast<std::size_t>(cg) * d[a];
           if (to_local) {
             to[loc_off + li] = from[gi];
@@ -413,6 +419,13 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   const double eps = 1e-7;
   const float t2 = trunc_sq_m2_;
   const int d_a = g.dims()[a];
+  // The per-axis grids (the z pass's output, the x pass's input and output, the y pass's input) are
+  // padded (padded()); the occupancy and the final distances are not.
+  const bool in_pad = options_.incremental && pass >= 1, out_pad = options_.incremental && pass <= 1;
+  auto inCross = [&](const Line& line, int j) { return in_pad ? line.cross_pad[j] : line.cross_mem[j]; };
+  auto inA = [&](const LineTemplate& t) { return in_pad ? t.a_pad.data() : t.a_mem.data(); };
+  auto outCross = [&](const Line& line, int j) { return out_pad ? line.cross_pad[j] : line.cross_mem[j]; };
+  auto outA = [&](const LineTemplate& t) { return out_pad ? t.a_pad.data() : t.a_mem.data(); };
 
   // Vertex ranges per level and kind (0 own, 1-2 virtual): {out_lo, out_hi, in_lo, in_hi}.
   struct Range {
@@ -480,8 +493,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     // Every input within T is T^2 (runPass checked): so is every output, written without a scan.
     stats_.filled_blocks += a1 - a0 + 1;
     forOutputRuns(false, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
-      float* dst = out + line.cross_mem[j];
-      const std::uint32_t* am = t.a_mem.data();
+      float* dst = out + outCross(line, j);
+      const std::uint32_t* am = outA(t);
       for (int i = b; i < e; ++i) dst[am[i]] = t2;
     });
     finishFinite();
@@ -499,8 +512,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   // A leaf line's own-level cells belong to it alone: written straight to the output, compared first.
   auto directTarget = [&](const Line& line, int j, float** dst, const std::uint32_t** idx) {
     const LineTemplate& t = templates_[pass][line.level];
-    *dst = local ? local_.data() + line.cross_local[j] : out + line.cross_mem[j];
-    *idx = local ? t.a_grid.data() : t.a_mem.data();
+    *dst = local ? local_.data() + line.cross_local[j] : out + outCross(line, j);
+    *idx = local ? t.a_grid.data() : outA(t);
   };
   // Notes a changed output for the next pass, and a finite output for finite_.
   auto note = [&](const float* dst, float val, std::int32_t a_coarse) {
@@ -654,8 +667,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
       // Lower envelope of parabolas (Felzenszwalb-Huttenlocher) on the vertices nearer than T.
       int n = 0;
       forRuns(t, in_lo, in_hi, [&](int j, int b, int e) {
-        const float* src = local ? local_.data() + line.cross_local[j] : in + line.cross_mem[j];
-        const std::uint32_t* am = local ? t.a_grid.data() : t.a_mem.data();
+        const float* src = local ? local_.data() + line.cross_local[j] : in + inCross(line, j);
+        const std::uint32_t* am = local ? t.a_grid.data() : inA(t);
         for (int i = b; i < e; ++i) {
           const float fi = src[am[i]];
           pos[n] = t.pos_m[i];
@@ -728,8 +741,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   // Write the merged values; note which coarse cells along the scan axis changed.
   forOutputRuns(true, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
     const float* slab = slab_.data() + line.cross_slab[j];
-    float* dst = local ? local_.data() + line.cross_local[j] : out + line.cross_mem[j];
-    const std::uint32_t* am = local ? t.a_grid.data() : t.a_mem.data();
+    float* dst = local ? local_.data() + line.cross_local[j] : out + outCross(line, j);
+    const std::uint32_t* am = local ? t.a_grid.data() : outA(t);
     const std::uint32_t* ag = t.a_grid.data();
     if (!compare) {
       for (int i = b; i < e; ++i) dst[am[i]] = slab[ag[i]];

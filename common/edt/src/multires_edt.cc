@@ -78,9 +78,12 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
   for (int pass = 0; pass < 3; ++pass) {
     columns_[pass].assign(static_cast<std::size_t>(g.dims()[cross[pass][0]]) * g.dims()[cross[pass][1]], 0);
   }
+  row_cells_ = static_cast<std::size_t>(g.dims().y()) * g.dims().z();
   if (options_.incremental) {
-    dz_sq_.assign(g.totalCells(), trunc_sq_m2_);
-    dzx_sq_.assign(g.totalCells(), trunc_sq_m2_);
+    row_pad_ = 16;  // one cache line
+    const std::size_t padded_cells = padded(g.totalCells());
+    dz_sq_.assign(padded_cells, trunc_sq_m2_);
+    dzx_sq_.assign(padded_cells, trunc_sq_m2_);
     blocks_.assign(g.cellsPerLevel(), 0);
     track_finite_ = g.numLevels() > 1;
     for (auto& f : finite_) f.assign(track_finite_ ? g.cellsPerLevel() : 0, 0);
@@ -133,6 +136,7 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
       LineTemplate& t = per_pass[k];
       t.level.reserve(max_vertices);
       t.a_mem.reserve(max_vertices);
+      t.a_pad.reserve(max_vertices);
       t.coarse_begin.reserve(static_cast<std::size_t>(max_d) + 1);
       t.reach_lo.reserve(max_vertices);
       t.reach_hi.reserve(max_vertices);
@@ -370,7 +374,7 @@ std::size_t MultiresEdt::allocatedBytes() const {
   n += blocks_.capacity() + block_list_.capacity() * sizeof(std::uint32_t);
   for (const auto& per_pass : templates_) {
     for (const LineTemplate& t : per_pass) {
-      n += t.level.capacity() + t.a_mem.capacity() * 4 +
+      n += t.level.capacity() + t.a_mem.capacity() * 4 + t.a_pad.capacity() * 4 +
            (t.coarse_begin.capacity() + t.reach_lo.capacity() + t.reach_hi.capacity()) * sizeof(int) +
            t.a_grid.capacity() * 4 + t.a_coarse.capacity() * 4 + t.pos_m.capacity() * 8;
     }

@@ -122,6 +122,7 @@ class MultiresEdt {
   struct LineTemplate {
     std::vector<std::int8_t> level;
     std::vector<std::uint32_t> a_mem;    // level base + wrapped scan-axis part of the memory index
+    std::vector<std::uint32_t> a_pad;    // the same in the padded per-axis grids (padded())
     std::vector<std::uint32_t> a_grid;   // v - o^j along the scan axis: index into a slab or local row
     std::vector<std::int32_t> a_coarse;  // coarsest-level world coordinate along the scan axis
     std::vector<double> pos_m;           // cell centre along the scan axis, from the outer window's low edge
@@ -142,6 +143,7 @@ class MultiresEdt {
     bool own = true;   // false: a virtual line of a covered cross-section, for its far cells
     bool leaf = true;  // no finer lines below: its own-level cells are written directly, not merged
     std::array<std::uint32_t, grid::kMaxLevels> cross_mem{};    // wrapped cross part per level >= level
+    std::array<std::uint32_t, grid::kMaxLevels> cross_pad{};    // the same in the padded per-axis grids
     std::array<std::uint32_t, grid::kMaxLevels> cross_slab{};   // slab row start per level >= level
     std::array<std::uint32_t, grid::kMaxLevels> cross_local{};  // row start in local_ (batch x, y passes)
   };
@@ -175,6 +177,11 @@ class MultiresEdt {
   void endUpdateFinite();
   void rebuildFinite();
   void markDirtyFromScroll(const ScrollStep& step);
+  // Index in the per-axis grids dz_sq_, dzx_sq_ of a levelIndex slot (or of its part along some axes):
+  // every x row (dy * dz cells of one level) is followed by kRowPadFloats unused floats, so that the
+  // cells of an x line (stride dy * dz floats, a multiple of 4 KB for the usual sizes) do not all fall
+  // into one L1 cache set.
+  std::size_t padded(std::size_t slot) const { return slot + slot / row_cells_ * row_pad_; }
   float cornerValue(int level, const Index3& cell) const;
   // The state layout (exportState): f(row, z_wrap, dz) for every (level, x, y) grid row in order, with
   // row + z_wrap[z] the slot in dist_sq_ of grid cell z of the row.
@@ -193,8 +200,10 @@ class MultiresEdt {
   UpdateStats stats_;
 
   std::vector<float> dist_sq_;  // final squared distances, all levels
-  std::vector<float> dz_sq_;    // after the z pass (incremental)
-  std::vector<float> dzx_sq_;   // after the x pass (incremental)
+  std::vector<float> dz_sq_;    // after the z pass (incremental; padded layout, see padded())
+  std::vector<float> dzx_sq_;   // after the x pass (incremental; padded layout)
+  std::size_t row_cells_ = 1;   // dy * dz
+  std::size_t row_pad_ = 0;     // floats after each x row in dz_sq_, dzx_sq_
 
   std::array<std::array<LineTemplate, grid::kMaxLevels>, 3> templates_;
   std::vector<Line> lines_;   // lines of the current group, Morton order (sized for the largest group)

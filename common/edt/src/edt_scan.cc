@@ -188,10 +188,12 @@ void MultiresEdt::mark(int pass, const Index3& coarse) {
     blocks_[w] = 1;
     return;
   }
-  indicator_[pass][w] = 1;
   const Index3& d = g.dims();
-  const int b = kCrossB[pass], c = kCrossC[pass];
-  columns_[pass][static_cast<std::size_t>(coarse[b] & (d[b] - 1)) * d[c] + (coarse[c] & (d[c] - 1))] = 1;
+  const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
+  const std::size_t col = static_cast<std::size_t>(coarse[b] & (d[b] - 1)) * d[c] + (coarse[c] & (d[c] - 1));
+  const int ia = coarse[a] & (d[a] - 1);
+  indicator_[pass][col * indicator_words_[pass] + (ia >> 6)] |= std::uint64_t{1} << (ia & 63);
+  columns_[pass][col] = 1;
 }
 
 void MultiresEdt::setFinite(int pass, std::size_t w, bool finite) {
@@ -252,9 +254,9 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
       *ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     }
   } timer{&stats_.pass_ms[pass], t0};
-  // Memory stride of the scan axis in an indicator (wrapIndex order: z fastest).
+  // Memory stride of the scan axis in a per-block array such as finite_ (wrapIndex order: z fastest).
   const std::size_t a_stride = a == 0 ? static_cast<std::size_t>(d.y()) * d.z() : (a == 1 ? d.z() : 1);
-  std::uint8_t* indicator = indicator_[pass].data();
+  const int words = indicator_words_[pass];
   for (int gb = o[b]; gb < o[b] + d[b]; ++gb) {
     std::uint8_t* columns = columns_[pass].data() + static_cast<std::size_t>(gb & (d[b] - 1)) * d[c];
     // Rows without a marked column have nothing to do (their outputs are T^2 in a sparse batch).
@@ -280,17 +282,19 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         return col_base + static_cast<std::size_t>((o[a] + i) & (d[a] - 1)) * a_stride;
       };
       const int dil = dilation_cells_[a];
+      std::uint64_t* bits = indicator_[pass].data() +
+                            (static_cast<std::size_t>(gb & (d[b] - 1)) * d[c] + (gc & (d[c] - 1))) * words;
       int prev_mark = -1000000000;
       for (int i = 0; i < d[a]; ++i) {
-        std::uint8_t& cell = indicator[at(i)];
-        const bool m = cell != 0;
-        cell = 0;
+        const int ia = (o[a] + i) & (d[a] - 1);
+        const bool m = (bits[ia >> 6] >> (ia & 63)) & 1;
         if (m) {
           for (int k = std::max(0, std::max(prev_mark + dil + 1, i - dil)); k < i; ++k) marks_[k] = 1;
           prev_mark = i;
         }
         marks_[i] = m ? 2 : (i - prev_mark <= dil ? 1 : 0);
       }
+      std::fill(bits, bits + words, 0);
       const int n = collectLines(pass, gb, gc);
       if (sparse_batch_run_) {
         // One interval from the first to the last marked cell, so that in-place outputs are never
@@ -316,9 +320,12 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         while (e + 1 < d[a] && marks_[e + 1]) ++e;
         // An envelope pass whose inputs within T are T^2, before and after this update, keeps T^2
         // outputs: only the marked cells are written (those whose slot or line changed), without a
-        // scan. Not near the outer window's faces along the scan axis, where inputs may have left.
+        // scan. Near the outer window's faces the cells within T beyond a face are read through the
+        // wrapped slot: an input that left the window with the scroll had that slot, so the slot's
+        // flag from before this update (bit 1) covers it; one beyond the other face was not in the
+        // window before or after (the slot's flags only make the check more conservative).
         bool fill = false;
-        if (pass != 0 && track_finite_ && i - dil >= 0 && e + dil < d[a]) {
+        if (pass != 0 && track_finite_) {
           const std::uint8_t* fin = finite_[pass - 1].data();
           fill = true;
           for (int k = i - dil; k <= e + dil && fill; ++k) fill = (fin[at(k)] & 3) == 0;
@@ -327,12 +334,11 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
           processInterval(pass, n, gb, gc, o[a] + i, o[a] + e, kAllInputs, occupancy, in, out, compare, local,
                           false);
         } else {
-          for (int k = i; k <= e; ++k) {
-            if (marks_[k] == 2) {
-              processInterval(pass, n, gb, gc, o[a] + k, o[a] + k, kAllInputs, nullptr, in, out, compare,
-                              local, true);
-            }
+          if (i - dil < 0 || e + dil >= d[a]) {
+            for (int k = i; k <= e; ++k) stats_.face_filled_blocks += marks_[k] == 2 ? 1 : 0;
           }
+          processInterval(pass, n, gb, gc, o[a] + i, o[a] + e, kAllInputs, nullptr, in, out, compare, local,
+                          true);
         }
         i = e + 1;
       }
@@ -490,14 +496,23 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     }
   };
   if (fill) {
-    // Every input within T is T^2 (runPass checked): so is every output, written without a scan.
-    stats_.filled_blocks += a1 - a0 + 1;
+    // Every input within T is T^2 (runPass checked): so is every output. The marked cells of the
+    // interval (marks_ 2: those whose slot or line changed) are written without a scan; the others
+    // hold T^2 already.
+    const std::uint8_t* marked = marks_.data() - oa;
     forOutputRuns(false, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
       float* dst = out + outCross(line, j);
       const std::uint32_t* am = outA(t);
-      for (int i = b; i < e; ++i) dst[am[i]] = t2;
+      for (int i = b; i < e; ++i) {
+        if (marked[t.a_coarse[i]] == 2) dst[am[i]] = t2;
+      }
     });
-    finishFinite();
+    const int b = kCrossB[pass], c = kCrossC[pass];
+    for (int va = a0; va <= a1; ++va) {
+      if (marked[va] != 2) continue;
+      stats_.filled_blocks += 1;
+      if (track_finite) setFinite(pass, g.wrapIndex(axisVector(a, va, b, gb, c, gc)), false);
+    }
     return;
   }
 

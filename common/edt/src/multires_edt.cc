@@ -73,10 +73,13 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
   const int dil = static_cast<int>(std::ceil(options_.truncation_m / g.cellSizeM(top) - 1e-9));
   dilation_cells_ = {dil, dil, dil};
   dist_sq_.assign(g.totalCells(), trunc_sq_m2_);
-  for (auto& ind : indicator_) ind.assign(g.cellsPerLevel(), 0);
   const int cross[3][2] = {{0, 1}, {1, 2}, {0, 2}};
+  const int scan_axis[3] = {2, 0, 1};
   for (int pass = 0; pass < 3; ++pass) {
-    columns_[pass].assign(static_cast<std::size_t>(g.dims()[cross[pass][0]]) * g.dims()[cross[pass][1]], 0);
+    const std::size_t cols = static_cast<std::size_t>(g.dims()[cross[pass][0]]) * g.dims()[cross[pass][1]];
+    columns_[pass].assign(cols, 0);
+    indicator_words_[pass] = (g.dims()[scan_axis[pass]] + 63) / 64;
+    indicator_[pass].assign(cols * static_cast<std::size_t>(indicator_words_[pass]), 0);
   }
   row_cells_ = static_cast<std::size_t>(g.dims().y()) * g.dims().z();
   if (options_.incremental) {
@@ -366,7 +369,7 @@ std::size_t MultiresEdt::allocatedBytes() const {
   n += (env_pos_.capacity() + env_f_.capacity() + env_z_.capacity() + l1_fw_.capacity()) * sizeof(double);
   n += (env_ep_.capacity() + env_ef_.capacity() + env_eg_.capacity()) * sizeof(double) +
        lines_.capacity() * sizeof(Line) + changed_a_.capacity() + marks_.capacity();
-  for (const auto& ind : indicator_) n += ind.capacity();
+  for (const auto& ind : indicator_) n += ind.capacity() * sizeof(std::uint64_t);
   for (const auto& col : columns_) n += col.capacity();
   for (int pass = 0; pass < 2; ++pass)
     n += finite_[pass].capacity() + finite_touched_[pass].capacity() * sizeof(std::uint32_t);

@@ -154,6 +154,44 @@ TEST(EdtIncremental, SparseMapsWithSmallScrollsEqualBatch) {
   EXPECT_GT(filled, 0);
 }
 
+// A sparse map scrolled along x by 1-6 finest cells per step, the flight's pattern: the outer window's
+// faces move too, and the T^2 shortcut fills blocks within T of them (inputs that left the window are
+// checked through their wrapped slots). Fixed seeds; every step must equal the batch (1e-5 m^2 as above:
+// outputs kept from before a scroll of the outer window were computed with vertex positions relative
+// to its old edge, and can differ from the batch's in the last bit).
+TEST(EdtIncremental, OuterFaceFillsEqualBatch) {
+  long long face_filled = 0;
+  for (const int levels : {2, 3}) {
+    auto rng = test::seededRng(500 + levels);
+    occupancy::OccupancyGrid grid = makeGrid(Index3(32, 32, 16), levels, 0.15, Index3(-7, 3, 2));
+    testing::fillRandom(&grid, 0.003, 0.02, rng);
+    MultiresEdt sut = makeEdt(grid);
+    ASSERT_TRUE(sut.computeBatch(grid).isOk());
+    std::uniform_int_distribution<int> step_cells(1, 6), count(0, 6);
+    for (int step = 0; step < 50; ++step) {
+      MapDelta delta;
+      delta.addScroll(grid.scrollToCentre(grid.geometry().centreCell() + Index3(step_cells(rng), 0, 0)));
+      for (int f = count(rng); f > 0; --f) randomFlip(&grid, &delta, rng);
+      auto mask = sut.update(grid, delta);
+      ASSERT_TRUE(mask.isOk());
+      ASSERT_FALSE(mask.value().full);
+      face_filled += sut.lastStats().face_filled_blocks;
+      MultiresEdt batch = makeEdt(grid);
+      ASSERT_TRUE(batch.computeBatch(grid).isOk());
+      int failures = 0;
+      test::forEachActiveCell(grid.geometry(), [&](int l, const Index3& v) {
+        const float got = sut.squaredDistanceM2(l, v), want = batch.squaredDistanceM2(l, v);
+        if (std::abs(got - want) > 1e-5f && failures++ < 5) {
+          ADD_FAILURE() << "L=" << levels << " step " << step << ": level " << l << " cell " << describe(v)
+                        << " incremental " << got << " m^2, batch " << want << " m^2";
+        }
+      });
+      if (failures) return;
+    }
+  }
+  EXPECT_GT(face_filled, 0);
+}
+
 TEST(EdtIncremental, FlipsOnlyTouchFewBlocks) {
   occupancy::OccupancyGrid grid = makeGrid(Index3(32, 32, 16), 3, 0.15, Index3(0, 0, 0));
   auto rng = test::seededRng(200);

@@ -59,6 +59,7 @@ struct UpdateStats {
   long long vertices = 0;                    // line vertices gathered, all passes
   std::array<long long, 3> pass_vertices{};  // the same per pass (z, x, y)
   long long filled_blocks = 0;               // incremental: group blocks set to T^2 without a scan
+  long long face_filled_blocks = 0;          // the same within T of the outer window's faces
   bool batch = false;                        // the update fell back to (or was) a full recompute
   std::array<double, 3> pass_ms{};           // wall time of the z, x and y passes
 };
@@ -219,10 +220,13 @@ class MultiresEdt {
   std::vector<double> l1_fw_;            // L1 scratch
   std::vector<std::uint8_t> changed_a_;  // coarse scan-axis cells that changed in the current group
   std::vector<std::uint8_t> marks_;      // dilated indicator column of the current group
-  // Coarsest-level indicators (one byte per coarsest cell, wrapIndex order): which outputs of each
-  // pass to recompute; columns_ flags the marked group columns of each pass (index wrapped
-  // (b, c): b * d_c + c) so that a pass visits only those. blocks_ and block_list_ collect the change mask.
-  std::array<std::vector<std::uint8_t>, 3> indicator_;
+  // Coarsest-level indicators (one bit per coarsest cell): which outputs of each pass to recompute,
+  // per group column (index wrapped (b, c): b * d_c + c) indicator_words_[pass] 64-bit words along the
+  // scan axis (bit: wrapped scan-axis index), so that reading a column touches one or two cache lines;
+  // columns_ flags the marked group columns of each pass so that a pass visits only those. blocks_ and
+  // block_list_ collect the change mask.
+  std::array<std::vector<std::uint64_t>, 3> indicator_;
+  std::array<int, 3> indicator_words_{};
   std::array<std::vector<std::uint8_t>, 3> columns_;
   std::vector<std::uint8_t> blocks_;
   std::vector<std::uint32_t> block_list_;

@@ -295,7 +295,12 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         marks_[i] = m ? 2 : (i - prev_mark <= dil ? 1 : 0);
       }
       std::fill(bits, bits + words, 0);
-      const int n = collectLines(pass, gb, gc);
+      // The group's lines, collected when an interval needs them (an x-pass fill does not).
+      int n = -1;
+      auto groupLines = [&] {
+        if (n < 0) n = collectLines(pass, gb, gc);
+        return n;
+      };
       if (sparse_batch_run_) {
         // One interval from the first to the last marked cell, so that in-place outputs are never
         // read again as inputs of a later interval of the same group.
@@ -307,8 +312,8 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         while (marks_[first_mark] != 2) ++first_mark;
         while (marks_[last_mark] != 2) --last_mark;
         const std::array<int, 2> inputs = {o[a] + first_mark, o[a] + last_mark};
-        processInterval(pass, n, gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out, compare,
-                        local, false);
+        processInterval(pass, groupLines(), gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out,
+                        compare, local, false);
         continue;
       }
       for (int i = 0; i < d[a];) {
@@ -331,19 +336,51 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
           for (int k = i - dil; k <= e + dil && fill; ++k) fill = (fin[at(k)] & 3) == 0;
         }
         if (!fill) {
-          processInterval(pass, n, gb, gc, o[a] + i, o[a] + e, kAllInputs, occupancy, in, out, compare, local,
-                          false);
+          processInterval(pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, occupancy, in, out,
+                          compare, local, false);
         } else {
           if (i - dil < 0 || e + dil >= d[a]) {
             for (int k = i; k <= e; ++k) stats_.face_filled_blocks += marks_[k] == 2 ? 1 : 0;
           }
-          processInterval(pass, n, gb, gc, o[a] + i, o[a] + e, kAllInputs, nullptr, in, out, compare, local,
-                          true);
+          if (pass == 1) {
+            // x pass: every slot of the marked blocks, of every level, is set to T^2 (occluded cells too,
+            // which no line reads), without collecting the group's lines.
+            for (int k = i; k <= e; ++k) {
+              if (marks_[k] != 2) continue;
+              const Index3 block = axisVector(a, o[a] + k, b, gb, c, gc);
+              fillBlock(block, out);
+              stats_.filled_blocks += 1;
+              setFinite(pass, g.wrapIndex(block), false);
+            }
+          } else {
+            processInterval(pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, nullptr, in, out,
+                            compare, local, true);
+          }
         }
         i = e + 1;
       }
     }
     if (local) copyRow(pass, gb, local_.data(), out, false);
+  }
+}
+
+void MultiresEdt::fillBlock(const Index3& block, float* out) {
+  // The cells of every level inside coarsest cell `block`, clipped to the level's window; out is a
+  // per-axis grid (padded()).
+  const grid::Geometry& g = geometry_;
+  const int top = g.coarsestLevel();
+  const Index3& d = g.dims();
+  for (int j = 0; j <= top; ++j) {
+    const int s = top - j;
+    const Index3& oj = g.offset(j);
+    Index3 lo, hi;
+    for (int ax = 0; ax < 3; ++ax) {
+      lo[ax] = std::max(block[ax] << s, oj[ax]);
+      hi[ax] = std::min((block[ax] + 1) << s, oj[ax] + d[ax]);
+    }
+    for (int x = lo.x(); x < hi.x(); ++x)
+      for (int y = lo.y(); y < hi.y(); ++y)
+        for (int z = lo.z(); z < hi.z(); ++z) out[padded(g.levelIndex(j, Index3(x, y, z)))] = trunc_sq_m2_;
   }
 }
 

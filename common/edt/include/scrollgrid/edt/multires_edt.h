@@ -161,6 +161,8 @@ class MultiresEdt {
                bool compare);
   // Marks the coarsest cells holding an obstacle cell of any level in indicator_[0], dilated along z.
   void markObstacleBlocks(const std::uint8_t* occupancy);
+  // Sets every slot of every level inside coarsest cell `block` to T^2 in a per-axis grid.
+  void fillBlock(const Index3& block, float* out);
   // Scans the lines of group (gb, gc) for the outputs in coarse cells [a0, a1] along the scan axis,
   // reading inputs within T of them, only in coarse cells [inputs[0], inputs[1]] (the others are known
   // to be T^2). fill: every input is T^2; the outputs are set to T^2 without a scan.

@@ -62,6 +62,7 @@ void MultiresEdt::buildTemplates() {
       const std::size_t n = entries.size();
       t.level.resize(n);
       t.a_mem.resize(n);
+      t.a_pad.resize(n);
       t.a_grid.resize(n);
       t.a_coarse.resize(n);
       t.pos_m.resize(n);
@@ -72,6 +73,7 @@ void MultiresEdt::buildTemplates() {
         t.level[i] = static_cast<std::int8_t>(e.level);
         t.a_mem[i] = static_cast<std::uint32_t>(static_cast<std::size_t>(e.level) * g.cellsPerLevel() +
                                                 g.wrapIndex(cell));
+        t.a_pad[i] = static_cast<std::uint32_t>(padded(t.a_mem[i]));
         t.a_grid[i] = static_cast<std::uint32_t>(e.v - g.offset(e.level)[a]);
         t.a_coarse[i] = e.v >> (top - e.level);
         t.pos_m[i] = static_cast<double>(e.key - outer_lo2) * half_cell_m;
@@ -146,12 +148,14 @@ int MultiresEdt::collectLines(int pass, int gb, int gc) {
     Line& line = lines_[me];
     const int b_first = std::max(gb * (1 << (top - j)), g.offset(j)[b]);
     line.cross_mem[j] = static_cast<std::uint32_t>(g.wrapIndex(axisVector(a, 0, b, vb, c, vc)));
+    line.cross_pad[j] = static_cast<std::uint32_t>(padded(line.cross_mem[j]));
     line.cross_slab[j] = static_cast<std::uint32_t>(me * d[a]);
     line.cross_local[j] = local_offset_[pass][j] +
                           static_cast<std::uint32_t>(((vb - b_first) * d[c] + (vc - g.offset(j)[c])) * d[a]);
     for (int i = j + 1; i <= top; ++i) {
       const Line& up = lines_[parent];
       line.cross_mem[i] = up.cross_mem[i];
+      line.cross_pad[i] = up.cross_pad[i];
       line.cross_slab[i] = up.cross_slab[i];
       line.cross_local[i] = up.cross_local[i];
     }
@@ -184,10 +188,12 @@ void MultiresEdt::mark(int pass, const Index3& coarse) {
     blocks_[w] = 1;
     return;
   }
-  indicator_[pass][w] = 1;
   const Index3& d = g.dims();
-  const int b = kCrossB[pass], c = kCrossC[pass];
-  columns_[pass][static_cast<std::size_t>(coarse[b] & (d[b] - 1)) * d[c] + (coarse[c] & (d[c] - 1))] = 1;
+  const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
+  const std::size_t col = static_cast<std::size_t>(coarse[b] & (d[b] - 1)) * d[c] + (coarse[c] & (d[c] - 1));
+  const int ia = coarse[a] & (d[a] - 1);
+  indicator_[pass][col * indicator_words_[pass] + (ia >> 6)] |= std::uint64_t{1} << (ia & 63);
+  columns_[pass][col] = 1;
 }
 
 void MultiresEdt::setFinite(int pass, std::size_t w, bool finite) {
@@ -220,11 +226,11 @@ void MultiresEdt::rebuildFinite() {
     finite_touched_[pass].clear();
     for (int j = 0; j <= top; ++j) {
       const Index3& oj = g.offset(j);
-      const float* level = grids[pass] + static_cast<std::size_t>(j) * g.cellsPerLevel();
+      const std::size_t level = static_cast<std::size_t>(j) * g.cellsPerLevel();
       for (int sx = 0; sx < d.x(); ++sx)
         for (int sy = 0; sy < d.y(); ++sy)
           for (int sz = 0; sz < d.z(); ++sz) {
-            if (level[g.wrapIndex(Index3(sx, sy, sz))] >= trunc_sq_m2_) continue;
+            if (grids[pass][padded(level + g.wrapIndex(Index3(sx, sy, sz)))] >= trunc_sq_m2_) continue;
             const Index3 v(oj.x() + ((sx - oj.x()) & (d.x() - 1)), oj.y() + ((sy - oj.y()) & (d.y() - 1)),
                            oj.z() + ((sz - oj.z()) & (d.z() - 1)));
             finite_[pass][g.wrapIndex(grid::parentOf(v, top - j))] = 1;
@@ -248,9 +254,9 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
       *ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     }
   } timer{&stats_.pass_ms[pass], t0};
-  // Memory stride of the scan axis in an indicator (wrapIndex order: z fastest).
+  // Memory stride of the scan axis in a per-block array such as finite_ (wrapIndex order: z fastest).
   const std::size_t a_stride = a == 0 ? static_cast<std::size_t>(d.y()) * d.z() : (a == 1 ? d.z() : 1);
-  std::uint8_t* indicator = indicator_[pass].data();
+  const int words = indicator_words_[pass];
   for (int gb = o[b]; gb < o[b] + d[b]; ++gb) {
     std::uint8_t* columns = columns_[pass].data() + static_cast<std::size_t>(gb & (d[b] - 1)) * d[c];
     // Rows without a marked column have nothing to do (their outputs are T^2 in a sparse batch).
@@ -276,18 +282,25 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         return col_base + static_cast<std::size_t>((o[a] + i) & (d[a] - 1)) * a_stride;
       };
       const int dil = dilation_cells_[a];
+      std::uint64_t* bits = indicator_[pass].data() +
+                            (static_cast<std::size_t>(gb & (d[b] - 1)) * d[c] + (gc & (d[c] - 1))) * words;
       int prev_mark = -1000000000;
       for (int i = 0; i < d[a]; ++i) {
-        std::uint8_t& cell = indicator[at(i)];
-        const bool m = cell != 0;
-        cell = 0;
+        const int ia = (o[a] + i) & (d[a] - 1);
+        const bool m = (bits[ia >> 6] >> (ia & 63)) & 1;
         if (m) {
           for (int k = std::max(0, std::max(prev_mark + dil + 1, i - dil)); k < i; ++k) marks_[k] = 1;
           prev_mark = i;
         }
         marks_[i] = m ? 2 : (i - prev_mark <= dil ? 1 : 0);
       }
-      const int n = collectLines(pass, gb, gc);
+      std::fill(bits, bits + words, 0);
+      // The group's lines, collected when an interval needs them (an x-pass fill does not).
+      int n = -1;
+      auto groupLines = [&] {
+        if (n < 0) n = collectLines(pass, gb, gc);
+        return n;
+      };
       if (sparse_batch_run_) {
         // One interval from the first to the last marked cell, so that in-place outputs are never
         // read again as inputs of a later interval of the same group.
@@ -299,8 +312,8 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         while (marks_[first_mark] != 2) ++first_mark;
         while (marks_[last_mark] != 2) --last_mark;
         const std::array<int, 2> inputs = {o[a] + first_mark, o[a] + last_mark};
-        processInterval(pass, n, gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out, compare,
-                        local, false);
+        processInterval(pass, groupLines(), gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out,
+                        compare, local, false);
         continue;
       }
       for (int i = 0; i < d[a];) {
@@ -312,28 +325,62 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         while (e + 1 < d[a] && marks_[e + 1]) ++e;
         // An envelope pass whose inputs within T are T^2, before and after this update, keeps T^2
         // outputs: only the marked cells are written (those whose slot or line changed), without a
-        // scan. Not near the outer window's faces along the scan axis, where inputs may have left.
+        // scan. Near the outer window's faces the cells within T beyond a face are read through the
+        // wrapped slot: an input that left the window with the scroll had that slot, so the slot's
+        // flag from before this update (bit 1) covers it; one beyond the other face was not in the
+        // window before or after (the slot's flags only make the check more conservative).
         bool fill = false;
-        if (pass != 0 && track_finite_ && i - dil >= 0 && e + dil < d[a]) {
+        if (pass != 0 && track_finite_) {
           const std::uint8_t* fin = finite_[pass - 1].data();
           fill = true;
           for (int k = i - dil; k <= e + dil && fill; ++k) fill = (fin[at(k)] & 3) == 0;
         }
         if (!fill) {
-          processInterval(pass, n, gb, gc, o[a] + i, o[a] + e, kAllInputs, occupancy, in, out, compare, local,
-                          false);
+          processInterval(pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, occupancy, in, out,
+                          compare, local, false);
         } else {
-          for (int k = i; k <= e; ++k) {
-            if (marks_[k] == 2) {
-              processInterval(pass, n, gb, gc, o[a] + k, o[a] + k, kAllInputs, nullptr, in, out, compare,
-                              local, true);
+          if (i - dil < 0 || e + dil >= d[a]) {
+            for (int k = i; k <= e; ++k) stats_.face_filled_blocks += marks_[k] == 2 ? 1 : 0;
+          }
+          if (pass == 1) {
+            // x pass: every slot of the marked blocks, of every level, is set to T^2 (occluded cells too,
+            // which no line reads), without collecting the group's lines.
+            for (int k = i; k <= e; ++k) {
+              if (marks_[k] != 2) continue;
+              const Index3 block = axisVector(a, o[a] + k, b, gb, c, gc);
+              fillBlock(block, out);
+              stats_.filled_blocks += 1;
+              setFinite(pass, g.wrapIndex(block), false);
             }
+          } else {
+            processInterval(pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, nullptr, in, out,
+                            compare, local, true);
           }
         }
         i = e + 1;
       }
     }
     if (local) copyRow(pass, gb, local_.data(), out, false);
+  }
+}
+
+void MultiresEdt::fillBlock(const Index3& block, float* out) {
+  // The cells of every level inside coarsest cell `block`, clipped to the level's window; out is a
+  // per-axis grid (padded()).
+  const grid::Geometry& g = geometry_;
+  const int top = g.coarsestLevel();
+  const Index3& d = g.dims();
+  for (int j = 0; j <= top; ++j) {
+    const int s = top - j;
+    const Index3& oj = g.offset(j);
+    Index3 lo, hi;
+    for (int ax = 0; ax < 3; ++ax) {
+      lo[ax] = std::max(block[ax] << s, oj[ax]);
+      hi[ax] = std::min((block[ax] + 1) << s, oj[ax] + d[ax]);
+    }
+    for (int x = lo.x(); x < hi.x(); ++x)
+      for (int y = lo.y(); y < hi.y(); ++y)
+        for (int z = lo.z(); z < hi.z(); ++z) out[padded(g.levelIndex(j, Index3(x, y, z)))] = trunc_sq_m2_;
   }
 }
 
@@ -389,7 +436,9 @@ void MultiresEdt::copyRow(int pass, int gb, const float* from, float* to, bool t
         const std::size_t row = static_cast<std::size_t>(vb - lo) * d[c] * d[a] + ag;
         const int c0 = oj[c] & (d[c] - 1);
         for (int cg = 0; cg < d[c]; ++cg) {
-          const std::size_t gi = base + ((c0 + cg) & (d[c] - 1));
+          // The x pass's grids are both per-axis grids (padded); the y pass reads one, writes dist_sq_.
+          const std::size_t slot = base + ((c0 + cg) & (d[c] - 1));
+          const std::size_t gi = options_.incremental && (pass == 1 || to_local) ? padded(slot) : slot;
           const std::size_t li = row + static_cast<std::size_t>(cg) * d[a];
           if (to_local) {
             to[loc_off + li] = from[gi];
@@ -413,6 +462,13 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   const double eps = 1e-7;
   const float t2 = trunc_sq_m2_;
   const int d_a = g.dims()[a];
+  // The per-axis grids (the z pass's output, the x pass's input and output, the y pass's input) are
+  // padded (padded()); the occupancy and the final distances are not.
+  const bool in_pad = options_.incremental && pass >= 1, out_pad = options_.incremental && pass <= 1;
+  auto inCross = [&](const Line& line, int j) { return in_pad ? line.cross_pad[j] : line.cross_mem[j]; };
+  auto inA = [&](const LineTemplate& t) { return in_pad ? t.a_pad.data() : t.a_mem.data(); };
+  auto outCross = [&](const Line& line, int j) { return out_pad ? line.cross_pad[j] : line.cross_mem[j]; };
+  auto outA = [&](const LineTemplate& t) { return out_pad ? t.a_pad.data() : t.a_mem.data(); };
 
   // Vertex ranges per level and kind (0 own, 1-2 virtual): {out_lo, out_hi, in_lo, in_hi}.
   struct Range {
@@ -477,14 +533,23 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     }
   };
   if (fill) {
-    // Every input within T is T^2 (runPass checked): so is every output, written without a scan.
-    stats_.filled_blocks += a1 - a0 + 1;
+    // Every input within T is T^2 (runPass checked): so is every output. The marked cells of the
+    // interval (marks_ 2: those whose slot or line changed) are written without a scan; the others
+    // hold T^2 already.
+    const std::uint8_t* marked = marks_.data() - oa;
     forOutputRuns(false, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
-      float* dst = out + line.cross_mem[j];
-      const std::uint32_t* am = t.a_mem.data();
-      for (int i = b; i < e; ++i) dst[am[i]] = t2;
+      float* dst = out + outCross(line, j);
+      const std::uint32_t* am = outA(t);
+      for (int i = b; i < e; ++i) {
+        if (marked[t.a_coarse[i]] == 2) dst[am[i]] = t2;
+      }
     });
-    finishFinite();
+    const int b = kCrossB[pass], c = kCrossC[pass];
+    for (int va = a0; va <= a1; ++va) {
+      if (marked[va] != 2) continue;
+      stats_.filled_blocks += 1;
+      if (track_finite) setFinite(pass, g.wrapIndex(axisVector(a, va, b, gb, c, gc)), false);
+    }
     return;
   }
 
@@ -499,8 +564,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   // A leaf line's own-level cells belong to it alone: written straight to the output, compared first.
   auto directTarget = [&](const Line& line, int j, float** dst, const std::uint32_t** idx) {
     const LineTemplate& t = templates_[pass][line.level];
-    *dst = local ? local_.data() + line.cross_local[j] : out + line.cross_mem[j];
-    *idx = local ? t.a_grid.data() : t.a_mem.data();
+    *dst = local ? local_.data() + line.cross_local[j] : out + outCross(line, j);
+    *idx = local ? t.a_grid.data() : outA(t);
   };
   // Notes a changed output for the next pass, and a finite output for finite_.
   auto note = [&](const float* dst, float val, std::int32_t a_coarse) {
@@ -654,8 +719,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
       // Lower envelope of parabolas (Felzenszwalb-Huttenlocher) on the vertices nearer than T.
       int n = 0;
       forRuns(t, in_lo, in_hi, [&](int j, int b, int e) {
-        const float* src = local ? local_.data() + line.cross_local[j] : in + line.cross_mem[j];
-        const std::uint32_t* am = local ? t.a_grid.data() : t.a_mem.data();
+        const float* src = local ? local_.data() + line.cross_local[j] : in + inCross(line, j);
+        const std::uint32_t* am = local ? t.a_grid.data() : inA(t);
         for (int i = b; i < e; ++i) {
           const float fi = src[am[i]];
           pos[n] = t.pos_m[i];
@@ -728,8 +793,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   // Write the merged values; note which coarse cells along the scan axis changed.
   forOutputRuns(true, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
     const float* slab = slab_.data() + line.cross_slab[j];
-    float* dst = local ? local_.data() + line.cross_local[j] : out + line.cross_mem[j];
-    const std::uint32_t* am = local ? t.a_grid.data() : t.a_mem.data();
+    float* dst = local ? local_.data() + line.cross_local[j] : out + outCross(line, j);
+    const std::uint32_t* am = local ? t.a_grid.data() : outA(t);
     const std::uint32_t* ag = t.a_grid.data();
     if (!compare) {
       for (int i = b; i < e; ++i) dst[am[i]] = slab[ag[i]];

@@ -59,6 +59,7 @@ struct UpdateStats {
   long long vertices = 0;                    // line vertices gathered, all passes
   std::array<long long, 3> pass_vertices{};  // the same per pass (z, x, y)
   long long filled_blocks = 0;               // incremental: group blocks set to T^2 without a scan
+  long long face_filled_blocks = 0;          // the same within T of the outer window's faces
   bool batch = false;                        // the update fell back to (or was) a full recompute
   std::array<double, 3> pass_ms{};           // wall time of the z, x and y passes
 };
@@ -122,6 +123,7 @@ class MultiresEdt {
   struct LineTemplate {
     std::vector<std::int8_t> level;
     std::vector<std::uint32_t> a_mem;    // level base + wrapped scan-axis part of the memory index
+    std::vector<std::uint32_t> a_pad;    // the same in the padded per-axis grids (padded())
     std::vector<std::uint32_t> a_grid;   // v - o^j along the scan axis: index into a slab or local row
     std::vector<std::int32_t> a_coarse;  // coarsest-level world coordinate along the scan axis
     std::vector<double> pos_m;           // cell centre along the scan axis, from the outer window's low edge
@@ -142,6 +144,7 @@ class MultiresEdt {
     bool own = true;   // false: a virtual line of a covered cross-section, for its far cells
     bool leaf = true;  // no finer lines below: its own-level cells are written directly, not merged
     std::array<std::uint32_t, grid::kMaxLevels> cross_mem{};    // wrapped cross part per level >= level
+    std::array<std::uint32_t, grid::kMaxLevels> cross_pad{};    // the same in the padded per-axis grids
     std::array<std::uint32_t, grid::kMaxLevels> cross_slab{};   // slab row start per level >= level
     std::array<std::uint32_t, grid::kMaxLevels> cross_local{};  // row start in local_ (batch x, y passes)
   };
@@ -158,6 +161,8 @@ class MultiresEdt {
                bool compare);
   // Marks the coarsest cells holding an obstacle cell of any level in indicator_[0], dilated along z.
   void markObstacleBlocks(const std::uint8_t* occupancy);
+  // Sets every slot of every level inside coarsest cell `block` to T^2 in a per-axis grid.
+  void fillBlock(const Index3& block, float* out);
   // Scans the lines of group (gb, gc) for the outputs in coarse cells [a0, a1] along the scan axis,
   // reading inputs within T of them, only in coarse cells [inputs[0], inputs[1]] (the others are known
   // to be T^2). fill: every input is T^2; the outputs are set to T^2 without a scan.
@@ -175,6 +180,11 @@ class MultiresEdt {
   void endUpdateFinite();
   void rebuildFinite();
   void markDirtyFromScroll(const ScrollStep& step);
+  // Index in the per-axis grids dz_sq_, dzx_sq_ of a levelIndex slot (or of its part along some axes):
+  // every x row (dy * dz cells of one level) is followed by kRowPadFloats unused floats, so that the
+  // cells of an x line (stride dy * dz floats, a multiple of 4 KB for the usual sizes) do not all fall
+  // into one L1 cache set.
+  std::size_t padded(std::size_t slot) const { return slot + slot / row_cells_ * row_pad_; }
   float cornerValue(int level, const Index3& cell) const;
   // The state layout (exportState): f(row, z_wrap, dz) for every (level, x, y) grid row in order, with
   // row + z_wrap[z] the slot in dist_sq_ of grid cell z of the row.
@@ -193,8 +203,10 @@ class MultiresEdt {
   UpdateStats stats_;
 
   std::vector<float> dist_sq_;  // final squared distances, all levels
-  std::vector<float> dz_sq_;    // after the z pass (incremental)
-  std::vector<float> dzx_sq_;   // after the x pass (incremental)
+  std::vector<float> dz_sq_;    // after the z pass (incremental; padded layout, see padded())
+  std::vector<float> dzx_sq_;   // after the x pass (incremental; padded layout)
+  std::size_t row_cells_ = 1;   // dy * dz
+  std::size_t row_pad_ = 0;     // floats after each x row in dz_sq_, dzx_sq_
 
   std::array<std::array<LineTemplate, grid::kMaxLevels>, 3> templates_;
   std::vector<Line> lines_;   // lines of the current group, Morton order (sized for the largest group)
@@ -210,10 +222,13 @@ class MultiresEdt {
   std::vector<double> l1_fw_;            // L1 scratch
   std::vector<std::uint8_t> changed_a_;  // coarse scan-axis cells that changed in the current group
   std::vector<std::uint8_t> marks_;      // dilated indicator column of the current group
-  // Coarsest-level indicators (one byte per coarsest cell, wrapIndex order): which outputs of each
-  // pass to recompute; columns_ flags the marked group columns of each pass (index wrapped
-  // (b, c): b * d_c + c) so that a pass visits only those. blocks_ and block_list_ collect the change mask.
-  std::array<std::vector<std::uint8_t>, 3> indicator_;
+  // Coarsest-level indicators (one bit per coarsest cell): which outputs of each pass to recompute,
+  // per group column (index wrapped (b, c): b * d_c + c) indicator_words_[pass] 64-bit words along the
+  // scan axis (bit: wrapped scan-axis index), so that reading a column touches one or two cache lines;
+  // columns_ flags the marked group columns of each pass so that a pass visits only those. blocks_ and
+  // block_list_ collect the change mask.
+  std::array<std::vector<std::uint64_t>, 3> indicator_;
+  std::array<int, 3> indicator_words_{};
   std::array<std::vector<std::uint8_t>, 3> columns_;
   std::vector<std::uint8_t> blocks_;
   std::vector<std::uint32_t> block_list_;

@@ -36,7 +36,16 @@ skip() {
 }
 [[ $(id -u) == 0 ]] || skip "network namespaces need root"
 command -v ip >/dev/null || skip "no ip command (iproute2)"
+# What `ip netns exec` needs (a new network and mount namespace, / remounted as a slave), tried first
+# without leaving anything behind.
+if ! why=$(unshare --net --mount --propagation slave true 2>&1); then
+  skip "this machine does not allow entering a new network namespace (${why:-unshare failed})"
+fi
 ip netns add "$a" 2>/dev/null || skip "this machine does not allow creating network namespaces"
+if ! why=$(ip netns exec "$a" true 2>&1); then
+  ip netns del "$a" 2>/dev/null || true
+  skip "processes cannot enter a network namespace here (ip netns exec: ${why:-failed})"
+fi
 
 pids=()
 cleanup() {

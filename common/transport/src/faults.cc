@@ -123,6 +123,11 @@ void FaultInjector::hold(Received r, std::int64_t now_ns) {
   held_.emplace_back(now_ns + static_cast<std::int64_t>(delay_ms * 1e6), std::move(r));
 }
 
+void FaultInjector::setSpec(const FaultSpec& spec) {
+  spec_ = spec;
+  burst_left_ = spec.drop > 0.0 ? std::min(burst_left_, spec.burst - 1) : 0;
+}
+
 std::vector<Received> FaultInjector::apply(std::vector<Received> taken, std::int64_t now_ns) {
   for (Received& r : taken) {
     if (burst_left_ > 0 || draw(spec_.drop)) {

@@ -84,6 +84,25 @@ TEST(Faults, DropsAtTheRateAndInBursts) {
   }
 }
 
+// A burst in progress ends when the faults stop (a spec without drops), and is cut to a shorter burst.
+TEST(Faults, ABurstEndsWithItsSpec) {
+  FaultSpec s;
+  s.drop = 1.0;
+  s.burst = 50;
+  FaultInjector f(s);
+  EXPECT_TRUE(f.apply(samples(1, 1), 0).empty());  // a burst of 50 has started
+  FaultSpec shorter = s;
+  shorter.drop = 0.0001;
+  shorter.burst = 3;
+  f.setSpec(shorter);
+  EXPECT_TRUE(f.apply(samples(2, 2), 0).empty());  // the rest of a burst of 3
+  EXPECT_EQ(f.apply(samples(4, 1), 0).size(), 1u);
+  f.setSpec(s);
+  EXPECT_TRUE(f.apply(samples(5, 1), 0).empty());
+  f.setSpec(FaultSpec{});
+  EXPECT_EQ(f.apply(samples(6, 10), 0).size(), 10u);  // no faults: the burst is over
+}
+
 TEST(Faults, DuplicatesReordersAndDamagesWithoutLosingSamples) {
   FaultSpec s;
   s.duplicate = 0.1;

@@ -52,8 +52,9 @@ struct FaultCounters {
 class FaultInjector {
  public:
   explicit FaultInjector(const FaultSpec& spec);
-  // A new spec while running; held samples stay held.
-  void setSpec(const FaultSpec& spec) { spec_ = spec; }
+  // A new spec while running; held samples stay held, a burst in progress ends when the new spec drops
+  // nothing and is cut to the new burst length otherwise.
+  void setSpec(const FaultSpec& spec);
   const FaultSpec& spec() const { return spec_; }
 
   // The samples to hand out at now_ns: those just taken (oldest first) after the faults, together with

@@ -122,8 +122,9 @@ int runFaults(const FaultsOptions& o) {
       ++done;
       const double elapsed =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-      std::fprintf(stderr, "[%zu/%zu] %-22s forest %d: %s after %.1f s (%.0f s elapsed)\n",
-                   static_cast<std::size_t>(done), flights.size(), name.c_str(), fl.forest,
+      std::fprintf(stderr, "[%zu/%zu] %-22s forest seed %llu: %s after %.1f s (%.0f s elapsed)\n",
+                   static_cast<std::size_t>(done), flights.size(), name.c_str(),
+                   static_cast<unsigned long long>(o.seed + static_cast<std::uint64_t>(fl.forest)),
                    std::string(sim::toString(fl.report.outcome)).c_str(), fl.report.time_s, elapsed);
     }
   };

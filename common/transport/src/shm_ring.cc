@@ -211,7 +211,8 @@ Result<BulkDescriptor> ShmRingWriter::write(std::span<const std::uint8_t> payloa
   const std::uint64_t g = sh->generation.load(std::memory_order_relaxed);
   sh->generation.store(g + 1, std::memory_order_relaxed);  // odd: being written
   std::atomic_thread_fence(std::memory_order_release);
-  std::memcpy(slotData(base_, slots_, slot_bytes_, slot), payload.data(), payload.size());
+  if (!payload.empty())
+    std::memcpy(slotData(base_, slots_, slot_bytes_, slot), payload.data(), payload.size());
   sh->size = payload.size();
   sh->crc = crc32c(payload);
   sh->generation.store(g + 2, std::memory_order_release);

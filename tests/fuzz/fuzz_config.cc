@@ -4,6 +4,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 #include <unistd.h>
@@ -14,7 +16,13 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
-  static const std::string path = "/dev/shm/scrollgrid_fuzz_config_" + std::to_string(getpid()) + ".yaml";
+  static const std::string path = [] {
+    std::string p = "/dev/shm/scrollgrid_fuzz_config_" + std::to_string(getpid()) + ".yaml";
+    std::atexit([] {
+      std::remove(("/dev/shm/scrollgrid_fuzz_config_" + std::to_string(getpid()) + ".yaml").c_str());
+    });
+    return p;
+  }();
   std::ofstream(path, std::ios::binary | std::ios::trunc) << text;
   (void)scrollgrid::services::faultSpecsAtStart("edt", path);
   if (auto yaml = scrollgrid::services::loadYaml(path)) {

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "scrollgrid/messages/codec.h"
+#include "support/wait.h"
 
 namespace scrollgrid::services {
 namespace {
@@ -55,14 +56,7 @@ TEST(Runtime, FaultSpecsComeFromYamlThenTheProcessSectionThenTheEnvironment) {
   std::remove(path.c_str());
 }
 
-bool waitFor(const std::function<bool()>& done, int ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (done()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return done();
-}
+using test::waitFor;
 
 TEST(Runtime, FaultControlChangesTheFaultsOfARunningProcess) {
   unsetenv("SCROLLGRID_FAULTS");

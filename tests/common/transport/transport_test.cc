@@ -15,6 +15,7 @@
 #include "scrollgrid/transport/dds.h"
 #include "scrollgrid/transport/shm_ring.h"
 #include "support/random.h"
+#include "support/wait.h"
 
 namespace scrollgrid::transport {
 namespace {
@@ -33,14 +34,7 @@ std::vector<std::uint8_t> randomBytes(std::size_t n, std::uint64_t seed) {
   return v;
 }
 
-bool waitFor(const std::function<bool()>& ok, int timeout_ms) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
-  while (std::chrono::steady_clock::now() < end) {
-    if (ok()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  return ok();
-}
+using test::waitFor;
 
 TEST(Crc32c, KnownValues) {
   const std::string s = "123456789";

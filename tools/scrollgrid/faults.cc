@@ -63,7 +63,11 @@ struct Cell {
 };
 
 int runFaults(const FaultsOptions& o) {
-  std::vector<std::pair<std::string, transport::FaultSpec>> cells;
+  struct Faulted {
+    std::string link, mode;
+    transport::FaultSpec spec;
+  };
+  std::vector<Faulted> cells;
   for (const std::string& link : o.links)
     for (const std::string& mode : o.modes) {
       Result<transport::FaultSpec> s = modeSpec(mode);
@@ -71,7 +75,7 @@ int runFaults(const FaultsOptions& o) {
         std::fprintf(stderr, "%s\n", s.status().message().c_str());
         return 2;
       }
-      cells.emplace_back(link + " " + mode, s.value());
+      cells.push_back({link, mode, s.value()});
     }
   std::vector<Flight> flights;
   for (std::size_t c = 0; c < cells.size(); ++c)
@@ -88,7 +92,7 @@ int runFaults(const FaultsOptions& o) {
   auto worker = [&] {
     for (std::size_t i = next++; i < flights.size(); i = next++) {
       Flight& fl = flights[i];
-      const std::string& name = cells[fl.cell].first;
+      const Faulted& cell = cells[fl.cell];
       services::ChainConfig c;
       c.sim.forest.side_m = o.side_m;
       c.sim.forest.density_per_m2 = o.density;
@@ -98,9 +102,9 @@ int runFaults(const FaultsOptions& o) {
       c.sim.camera.mode = sim::DisparityMode::kNoisy;
       c.planner.planner = o.planner;
       c.planner.deterministic = true;
-      transport::FaultSpec spec = cells[fl.cell].second;
+      transport::FaultSpec spec = cell.spec;
       spec.seed = o.seed * 1000 + static_cast<std::uint64_t>(fl.forest);
-      c.faults[name.substr(0, name.find(' '))] = spec;
+      c.faults[cell.link] = spec;
       c.faults_from_s = o.from_s;
       c.faults_until_s = o.until_s;
       Result<services::NodeChain> chain = services::NodeChain::create(c);
@@ -123,7 +127,7 @@ int runFaults(const FaultsOptions& o) {
       const double elapsed =
           std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
       std::fprintf(stderr, "[%zu/%zu] %-22s forest seed %llu: %s after %.1f s (%.0f s elapsed)\n",
-                   static_cast<std::size_t>(done), flights.size(), name.c_str(),
+                   static_cast<std::size_t>(done), flights.size(), (cell.link + " " + cell.mode).c_str(),
                    static_cast<unsigned long long>(o.seed + static_cast<std::uint64_t>(fl.forest)),
                    std::string(sim::toString(fl.report.outcome)).c_str(), fl.report.time_s, elapsed);
     }
@@ -137,9 +141,8 @@ int runFaults(const FaultsOptions& o) {
   }
   std::vector<Cell> table(cells.size());
   for (std::size_t c = 0; c < cells.size(); ++c) {
-    const std::string& n = cells[c].first;
-    table[c].link = n.substr(0, n.find(' '));
-    table[c].mode = n.substr(n.find(' ') + 1);
+    table[c].link = cells[c].link;
+    table[c].mode = cells[c].mode;
   }
   for (const Flight& fl : flights) {
     Cell& c = table[fl.cell];

@@ -10,6 +10,10 @@
                                      jerk.png      box plots of squared jerk vs max velocity (Fig. 5.4)
                                      paths_<map>.png  top-down paths of up to 25 successful runs of
                                                    one forest per map (Fig. 5.5-5.8)
+  tools/plot_results.py soak DIR [--warmup-s S]
+                                     DIR from tools/soak.sh (DIR/health.csv from `scrollgrid health`):
+                                     a table per process of resident size after the warm-up and at the
+                                     end, backlogs and transport latencies early and late; DIR/soak.png.
 """
 
 import argparse
@@ -162,6 +166,84 @@ def plot_trials(directory, figdir):
     print("wrote %s/{success,jerk,paths_*}.png" % figdir)
 
 
+def plot_soak(directory, warmup_s):
+    """Memory and queues of a long run, from the health messages: is anything growing?"""
+    series = defaultdict(list)  # (process, key) -> [(wall_s, value)]
+    for r in read_csv(os.path.join(directory, "health.csv")):
+        series[(r["process"], r["key"])].append((float(r["wall_s"]), float(r["value"])))
+    processes = sorted({p for p, _ in series})
+    rows, flat = [], True
+    for p in processes:
+        uptime = series.get((p, "uptime_s"), [])
+        rss = series.get((p, "rss_mb"), [])
+        if not rss or not uptime:
+            continue
+        start = uptime[0][0] - uptime[0][1]  # wall time the process started
+        after = [v for t, v in rss if t - start >= warmup_s]
+        if len(after) < 2:
+            rows.append((p, "-", "-", "-", "-", "too short"))
+            continue
+        change = 100.0 * (after[-1] - after[0]) / after[0]
+        spread = 100.0 * (max(after) - min(after)) / after[0]
+        ok = abs(change) <= 1.0 and spread <= 1.0
+        flat = flat and ok
+        rows.append((p, "%.1f" % after[0], "%.1f" % after[-1], "%+.2f %%" % change, "%.2f %%" % spread,
+                     "flat" if ok else "NOT flat"))
+    print("resident size after %.0f s of warm-up (MiB; rss_mb of the health messages)" % warmup_s)
+    print("| process | after warm-up | at the end | change | max - min | |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        print("| %s |" % " | ".join(r))
+
+    def thirds(values):
+        n = len(values)
+        return values[: max(1, n // 3)], values[n - max(1, n // 3):]
+
+    print("\nqueues: most samples one take returned (backlog) and transport p99, first and last third")
+    print("| process | input | backlog max, first / last | transport p99 median, first / last (ms) |")
+    print("|---|---|---|---|")
+    for (p, key), vals in sorted(series.items()):
+        if not key.startswith("backlog_"):
+            continue
+        topic = key[len("backlog_"):]
+        first, last = thirds([v for _, v in vals])
+        lat = [v for _, v in series.get((p, topic + "_p99_ms"), [])]
+        lat_txt = "-"
+        if lat:
+            lf, ll = thirds(lat)
+            lat_txt = "%.2f / %.2f" % (median(lf), median(ll))
+        print("| %s | %s | %d / %d | %s |" % (p, topic, max(first), max(last), lat_txt))
+    print("\nmemory flat (within 1 %% after warm-up): %s" % ("yes" if flat and rows else "no"))
+
+    fig, (a, b) = plt.subplots(2, 1, figsize=(10, 8), sharex=True)
+    for p in processes:
+        rss = series.get((p, "rss_mb"), [])
+        if rss:
+            a.plot([t / 60 for t, _ in rss], [v for _, v in rss], label=p)
+    a.axvline(warmup_s / 60, color="grey", ls="--", lw=1, label="end of warm-up")
+    a.set_ylabel("resident size [MiB]")
+    a.set_yscale("log")
+    a.grid(alpha=0.3)
+    a.legend(loc="upper left", ncol=3)
+    for (p, key), vals in sorted(series.items()):
+        if key.endswith("_p99_ms") and not key.startswith(("step", "end_to_end")) and p != "sim":
+            b.plot([t / 60 for t, _ in vals], [v for _, v in vals], lw=1, label="%s: %s" % (p, key[:-7]))
+    b.set_ylabel("transport latency p99 [ms]\n(last 4096 samples)")
+    b.set_xlabel("wall time [min]")
+    b.grid(alpha=0.3)
+    b.legend(loc="upper left", ncol=3, fontsize=8)
+    a.set_title("Soak: resident size and transport latency per process")
+    out = os.path.join(directory, "soak.png")
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    print("wrote %s" % out)
+    return flat
+
+
+def median(values):
+    v = sorted(values)
+    return v[len(v) // 2] if v else math.nan
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="what", required=True)
@@ -170,10 +252,15 @@ def main():
     t = sub.add_parser("trials", help="figures of a campaign")
     t.add_argument("dir")
     t.add_argument("--out", default=None)
+    k = sub.add_parser("soak", help="memory and queues of a soak run")
+    k.add_argument("dir")
+    k.add_argument("--warmup-s", type=float, default=300.0)
     args = parser.parse_args()
     try:
         if args.what == "flight":
             plot_flight(args.dir)
+        elif args.what == "soak":
+            plot_soak(args.dir, args.warmup_s)
         else:
             plot_trials(args.dir, args.out or os.path.join(args.dir, "figures"))
     except FileNotFoundError as e:

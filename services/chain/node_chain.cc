@@ -66,6 +66,10 @@ sim::RunOutcome NodeChain::step() {
   const int k = frame_;
   const double t = timeS();
   const sim::RunOutcome outcome = sim_.advanceTo(t);
+  if (sim_.goalSeq() != goal_seq_) {  // the next forest (the goal topic is reliable and latched)
+    goal_seq_ = sim_.goalSeq();
+    if (Status s = planner_.onGoal(sim_.goal(std::llround(t * 1e9))); !s) ++report_.rejected;
+  }
   report_.outcome = outcome;
   report_.time_s = t;
   send("odometry", sim_.odometry(), [&](const msg::Odometry& m) { return planner_.onOdometry(m); });

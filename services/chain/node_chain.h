@@ -109,6 +109,7 @@ class NodeChain {
   PlannerNode planner_;
   std::map<std::string, Link> links_;
   int frame_ = 0;
+  std::uint64_t goal_seq_ = 1;
   bool edt_was_synced_ = false;
   std::optional<double> sync_lost_at_s_;
   ChainReport report_;

@@ -2,7 +2,9 @@
 
 #include <csignal>
 #include <cstdlib>
+#include <fstream>
 #include <thread>
+#include <unistd.h>
 
 #include <spdlog/sinks/stdout_color_sinks.h>
 
@@ -250,8 +252,20 @@ void Bus::publishHealth(Health& health, double uptime_s) {
     (*h.mutable_stats())[k + "_p50_ms"] = l.percentile(50);
     (*h.mutable_stats())[k + "_p99_ms"] = l.percentile(99);
   }
+  for (auto& [topic, most] : health.backlog) {
+    (*h.mutable_stats())["backlog_" + topic] = static_cast<double>(most);
+    most = 0;
+  }
+  (*h.mutable_stats())["rss_mb"] = residentMiB();
   h.set_last_error(health.last_error);
   if (health_writer_) (void)publish(*health_writer_, h);
+}
+
+double residentMiB() {
+  std::ifstream statm("/proc/self/statm");
+  long long size_pages = 0, resident_pages = 0;
+  if (!(statm >> size_pages >> resident_pages)) return 0.0;
+  return static_cast<double>(resident_pages) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
 }
 
 std::string topicName(const std::string& topic) {

@@ -3,6 +3,7 @@
 // participant, typed publishers and subscribers of protobuf messages with bulk arrays through shared
 // memory, and the health message. The logic stays in the node classes.
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -91,6 +92,9 @@ struct Health {
   std::map<std::string, double> stats;
   std::map<std::string, LatencyStats> latency_ms;
   std::map<std::string, transport::FaultCounters> faults;  // per input topic with injected faults
+  // Per input topic: the most samples one take returned since the last health message (a consumer that
+  // falls behind takes ever larger batches); published as backlog_<topic>, then reset.
+  std::map<std::string, std::size_t> backlog;
   std::string last_error;
 };
 
@@ -189,6 +193,10 @@ std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint
   std::vector<transport::Received> taken = reader.takeAll();
   if (const transport::FaultCounters* f = reader.faultCounters(); f != nullptr && f->any())
     health->faults[topicName(reader.topic())] = *f;
+  if (!taken.empty()) {
+    std::size_t& backlog = health->backlog[topicName(reader.topic())];
+    backlog = std::max(backlog, taken.size());
+  }
   for (transport::Received& r : taken) {
     ++health->received;
     if (latency == nullptr) latency = &health->latency_ms[topicName(reader.topic())];
@@ -214,6 +222,9 @@ std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint
   }
   return out;
 }
+
+// This process's resident set size in MiB (/proc/self/statm), 0 where unknown; published as rss_mb.
+double residentMiB();
 
 // Runs body every period until stopRequested().
 void runEvery(std::chrono::milliseconds period, const std::function<void()>& body);

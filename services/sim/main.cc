@@ -9,6 +9,7 @@
 #include <deque>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <thread>
 
 #include "runtime/runtime.h"
@@ -21,28 +22,47 @@ using namespace scrollgrid::services;
 
 namespace {
 
-void writeResults(const std::string& dir, const SimNode& node, const std::vector<Eigen::Vector3d>& path,
-                  double rate_hz, const Health& health, double max_velocity_m_s,
-                  const std::string& planners) {
+// summary.json: the whole run (every forest's time, path length and clearance added up or minimised, the
+// outcome of SimNode::advanceTo) and each forest apart under "forests".
+struct Totals {
+  double path_m = 0.0, clearance_m = std::numeric_limits<double>::infinity();
+};
+Totals totals(const SimNode& node) {
+  Totals t;
+  for (const ForestRun& r : node.forestRuns()) {
+    t.path_m += r.metrics.path_length_m;
+    t.clearance_m = std::min(t.clearance_m, r.metrics.min_tree_clearance_m);
+  }
+  return t;
+}
+
+void writeSummary(const std::string& dir, const SimNode& node, sim::RunOutcome outcome, double time_s,
+                  const Health& health, double max_velocity_m_s, const std::string& planners) {
+  const Totals total = totals(node);
+  std::string forests;
+  for (const ForestRun& r : node.forestRuns()) {
+    const bool decided = r.metrics.outcome != sim::RunOutcome::kInProgress;
+    forests += fmt::format(
+        "{}{{\"seed\": {}, \"outcome\": \"{}\", \"start_s\": {}, \"time_s\": {}, \"path_length_m\": {}, "
+        "\"min_tree_clearance_m\": {}, \"mission_m\": {}}}",
+        forests.empty() ? "" : ", ", r.seed, sim::toString(r.metrics.outcome), r.start_s,
+        decided ? r.metrics.outcome_time_s : r.metrics.elapsed_s, r.metrics.path_length_m,
+        r.metrics.min_tree_clearance_m, r.mission.distanceM());
+  }
+  const sim::Mission& m = node.forestRuns().front().mission;
+  double mission_m = 0.0;
+  for (const ForestRun& r : node.forestRuns()) mission_m += r.mission.distanceM();
   std::filesystem::create_directories(dir);
-  const sim::RunMetrics& m = node.metrics();
   std::ofstream json(std::filesystem::path(dir) / "summary.json");
-  json << "{\"outcome\": \"" << sim::toString(m.outcome) << "\", \"time_s\": " << m.outcome_time_s
-       << ", \"path_length_m\": " << m.path_length_m
-       << ", \"min_tree_clearance_m\": " << m.min_tree_clearance_m
-       << ", \"mission_m\": " << node.mission().distanceM() << ", \"frames\": " << node.stats().frames
+  json << "{\"outcome\": \"" << sim::toString(outcome) << "\", \"time_s\": " << time_s
+       << ", \"path_length_m\": " << total.path_m << ", \"min_tree_clearance_m\": " << total.clearance_m
+       << ", \"mission_m\": " << mission_m << ", \"frames\": " << node.stats().frames
        << ", \"trajectories\": " << node.stats().trajectories << ", \"invalid\": " << health.invalid
-       << ", \"altitude_m\": " << node.mission().start_m.z() << ", \"goal_m\": [" << node.mission().goal_m.x()
-       << ", " << node.mission().goal_m.y() << ", " << node.mission().goal_m.z() << "]"
+       << ", \"altitude_m\": " << m.start_m.z() << ", \"goal_m\": [" << node.mission().goal_m.x() << ", "
+       << node.mission().goal_m.y() << ", " << node.mission().goal_m.z() << "]"
        << ", \"map\": \"pipeline\", \"planner\": \"" << planners << "\""
        << ", \"max_velocity_m_s\": " << max_velocity_m_s << ", \"latency_ms\": " << latencyJson(health)
-       << "}\n";
-  std::ofstream p(std::filesystem::path(dir) / "path.csv");
-  p << "time_s,x_m,y_m,z_m\n";
-  for (std::size_t k = 0; k < path.size(); ++k)
-    p << k / rate_hz << ',' << path[k].x() << ',' << path[k].y() << ',' << path[k].z() << '\n';
-  std::ofstream t(std::filesystem::path(dir) / "trees.csv");
-  flight::writeTreesCsv(t, node.forest());
+       << ", \"forests\": [" << forests << "]}\n";
 }
 
 }  // namespace
@@ -55,6 +75,10 @@ int main(int argc, char** argv) {
   config.camera.mode = sim::DisparityMode::kNoisy;
   std::string camera = "noisy", out = "results/pipeline";
   double rate_hz = 20.0;
+  app.add_option("--forests", config.forests, "Successive forests flown in one clock (seed, seed + 1, ...)")
+      ->check(CLI::Range(1, 100000));
+  app.add_option("--flight-time", config.flight_time_s, "End the run after this flight time, s (0: none)")
+      ->check(CLI::Range(0.0, 1e6));
   app.add_option("--seed", config.forest.seed, "Forest seed");
   app.add_option("--density", config.forest.density_per_m2, "Trees per square metre")
       ->check(CLI::Range(0.0, 1.0));
@@ -73,7 +97,9 @@ int main(int argc, char** argv) {
       .read("side_m", &config.forest.side_m, "--side")
       .read("max_velocity_m_s", &config.max_velocity_m_s, "--velocity")
       .read("camera", &camera, "--camera")
-      .read("rate_hz", &rate_hz, "--rate");
+      .read("rate_hz", &rate_hz, "--rate")
+      .read("forests", &config.forests, "--forests")
+      .read("flight_time_s", &config.flight_time_s, "--flight-time");
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   Result<sim::DisparityMode> mode = sim::parseDisparityMode(camera);
   if (!mode) return spdlog::error("{}", mode.status().message()), 2;
@@ -94,13 +120,19 @@ int main(int argc, char** argv) {
   auto trajectories = b.reader(topics::kTrajectory, transport::Qos::kReliable);
   installSignalHandlers();
   (void)b.publish(goal, node.value().goal(1));
-  spdlog::info("sim up: {} trees, mission {:.1f} m, camera {} at {} Hz, domain {}",
-               node.value().forest().trees().size(), node.value().mission().distanceM(), camera, rate_hz,
-               common.domain);
+  std::uint64_t goal_seq = node.value().goalSeq();
+  spdlog::info("sim up: {} trees, mission {:.1f} m, {} forest(s), camera {} at {} Hz, domain {}",
+               node.value().forest().trees().size(), node.value().mission().distanceM(), config.forests,
+               camera, rate_hz, common.domain);
+  // The path and the trees go to disk as they come, so a long run holds neither in memory.
+  std::filesystem::create_directories(out);
+  std::ofstream path_csv(std::filesystem::path(out) / "path.csv");
+  std::ofstream trees_csv(std::filesystem::path(out) / "trees.csv");
+  path_csv << "time_s,x_m,y_m,z_m\n";
+  flight::writeTreesCsv(trees_csv, node.value().forest());
 
   Health health;
   std::uint64_t traj_seq = 0;
-  std::vector<Eigen::Vector3d> path;
   bool flying = false;
   long long frame = 0;
   sim::RunOutcome outcome = sim::RunOutcome::kInProgress;
@@ -145,8 +177,18 @@ int main(int argc, char** argv) {
     const double t = static_cast<double>(frame) / rate_hz;
     if (flying) {
       outcome = node.value().advanceTo(t);
-      path.push_back(node.value().state().position_m);
+      const Eigen::Vector3d& p = node.value().state().position_m;
+      path_csv << t << ',' << p.x() << ',' << p.y() << ',' << p.z() << '\n';
       ++frame;
+    }
+    if (node.value().goalSeq() != goal_seq && outcome == sim::RunOutcome::kInProgress) {
+      goal_seq = node.value().goalSeq();
+      const ForestRun& last = node.value().forestRuns().back();
+      spdlog::info("forest {} (seed {}): {} after {:.1f} s; next forest, {:.1f} m", goal_seq - 1, last.seed,
+                   sim::toString(last.metrics.outcome), last.metrics.elapsed_s,
+                   node.value().mission().distanceM());
+      flight::writeTreesCsv(trees_csv, node.value().forest(), /*header=*/false);
+      (void)b.publish(goal, node.value().goal(messages::toNs(t)));
     }
     (void)b.publish(odometry, node.value().odometry());
     if (node.value().publishesPairs()) {
@@ -179,12 +221,14 @@ int main(int argc, char** argv) {
                    (node.value().mission().goal_m - p).norm());
     }
     if (outcome != sim::RunOutcome::kInProgress) {
-      const sim::RunMetrics& m = node.value().metrics();
-      spdlog::info("outcome: {} after {:.1f} s, path {:.1f} m, min clearance {:.2f} m",
-                   sim::toString(outcome), m.outcome_time_s, m.path_length_m, m.min_tree_clearance_m);
+      const std::vector<ForestRun>& runs = node.value().forestRuns();
+      const double time_s = runs.size() == 1 ? runs[0].metrics.outcome_time_s : t;
+      const Totals total = totals(node.value());
+      spdlog::info("outcome: {} after {:.1f} s, {} forest(s), path {:.1f} m, min clearance {:.2f} m",
+                   sim::toString(outcome), time_s, runs.size(), total.path_m, total.clearance_m);
       spdlog::info("sim latency: {}", latencySummary(health));
       if (!health.faults.empty()) spdlog::info("sim injected faults: {}", faultSummary(health));
-      writeResults(out, node.value(), path, rate_hz, health, config.max_velocity_m_s, planners);
+      writeSummary(out, node.value(), outcome, time_s, health, config.max_velocity_m_s, planners);
     }
   }
   return outcome == sim::RunOutcome::kInProgress ? 0 : (outcome == sim::RunOutcome::kSuccess ? 0 : 3);

@@ -1,5 +1,8 @@
 #include "sim_node.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "scrollgrid/flight/flight.h"
 #include "scrollgrid/messages/codec.h"
 #include "scrollgrid/sim/camera.h"
@@ -14,6 +17,9 @@ Status SimNodeConfig::validate() const {
   if (!(reference_speed_fraction > 0.0) || reference_speed_fraction > 1.0) {
     return Status::invalid("sim: reference speed fraction in (0, 1]");
   }
+  if (forests < 1 || forests > 100000) return Status::invalid("sim: forests in [1, 100000]");
+  if (!(flight_time_s >= 0.0) || !std::isfinite(flight_time_s))
+    return Status::invalid("sim: flight_time_s must be >= 0 (0: no limit)");
   return Status::ok();
 }
 
@@ -21,53 +27,104 @@ Result<SimNode> SimNode::create(const SimNodeConfig& config) {
   if (Status s = config.validate(); !s) return s;
   SimNode n;
   n.config_ = config;
-  Result<sim::Forest> forest = sim::Forest::generate(config.forest);
-  if (!forest) return forest.status();
-  n.forest_ = std::make_unique<sim::Forest>(std::move(forest).value());
-  Result<sim::Mission> mission = sim::makeMission(*n.forest_, config.mission);
-  if (!mission) return mission.status();
-  n.mission_ = mission.value();
-  if (config.camera.mode == sim::DisparityMode::kSgbm) {
-    sim::StereoRenderParams r = config.camera.render;
-    r.width_px = config.camera.sgbm_width_px;
-    r.seed = config.camera.seed;
-    Result<sim::StereoRenderer> pairs = sim::StereoRenderer::create(*n.forest_, r);
-    if (!pairs) return pairs.status();
-    n.pairs_ = std::make_unique<sim::StereoRenderer>(std::move(pairs).value());
-  } else {
-    Result<std::unique_ptr<sim::DisparitySource>> camera =
-        sim::makeDisparitySource(*n.forest_, config.camera);
-    if (!camera) return camera.status();
-    n.camera_ = std::move(camera).value();
-  }
+  n.config_.monitor.v_max_m_s = config.max_velocity_m_s;
+  if (Status s = n.enterForest(std::nullopt, 0.0); !s) return s;
   Result<sim::Multirotor> vehicle =
       sim::Multirotor::create(sim::MultirotorParams{}, sim::LeeGains{}, sim::VehicleSimParams{},
                               sim::Multirotor::hoverAt(n.mission_.start_m, n.mission_.headingRad()));
   if (!vehicle) return vehicle.status();
   n.vehicle_ = std::make_unique<sim::Multirotor>(std::move(vehicle).value());
-  sim::RunMonitorParams mp = config.monitor;
-  mp.v_max_m_s = config.max_velocity_m_s;
-  Result<sim::RunMonitor> monitor = sim::RunMonitor::create(*n.forest_, n.mission_, mp);
-  if (!monitor) return monitor.status();
-  n.monitor_ = std::make_unique<sim::RunMonitor>(std::move(monitor).value());
   return n;
+}
+
+Status SimNode::enterForest(std::optional<Eigen::Vector2d> start_xy_m, double now_s) {
+  sim::ForestParams fp = config_.forest;
+  fp.seed += runs_.size();
+  Result<sim::Forest> generated = sim::Forest::generate(fp);
+  if (!generated) return generated.status();
+  sim::MissionParams mp = config_.mission;
+  mp.seed += runs_.size();
+  Result<sim::Mission> mission = sim::makeMission(generated.value(), mp);
+  if (!mission) return mission.status();
+  // Shifted so that the mission starts at start_xy_m: the start's clearance comes with it.
+  const Eigen::Vector2d shift =
+      start_xy_m ? Eigen::Vector2d(*start_xy_m - mission.value().start_m.head<2>()) : Eigen::Vector2d::Zero();
+  std::vector<sim::Tree> trees = generated.value().trees();
+  for (sim::Tree& t : trees) t.position_m += shift;
+  auto forest = std::make_unique<sim::Forest>(std::move(trees), fp.side_m);
+  sim::Mission m = mission.value();
+  m.start_m.head<2>() += shift;
+  m.goal_m.head<2>() += shift;
+  // The camera and the monitor refer to the forest: all three are replaced together.
+  std::unique_ptr<sim::StereoRenderer> pairs;
+  std::unique_ptr<sim::DisparitySource> camera;
+  if (config_.camera.mode == sim::DisparityMode::kSgbm) {
+    sim::StereoRenderParams r = config_.camera.render;
+    r.width_px = config_.camera.sgbm_width_px;
+    r.seed = config_.camera.seed + runs_.size();
+    Result<sim::StereoRenderer> p = sim::StereoRenderer::create(*forest, r);
+    if (!p) return p.status();
+    pairs = std::make_unique<sim::StereoRenderer>(std::move(p).value());
+  } else {
+    sim::DisparityCameraConfig c = config_.camera;
+    c.seed += runs_.size();
+    Result<std::unique_ptr<sim::DisparitySource>> source = sim::makeDisparitySource(*forest, c);
+    if (!source) return source.status();
+    camera = std::move(source).value();
+  }
+  Result<sim::RunMonitor> monitor = sim::RunMonitor::create(*forest, m, config_.monitor);
+  if (!monitor) return monitor.status();
+  monitor_ = std::make_unique<sim::RunMonitor>(std::move(monitor).value());
+  pairs_ = std::move(pairs);
+  camera_ = std::move(camera);
+  forest_ = std::move(forest);
+  mission_ = m;
+  forest_start_s_ = now_s;
+  return Status::ok();
 }
 
 msg::Goal SimNode::goal(std::int64_t stamp_ns) const {
   msg::Goal g;
-  messages::fillHeader(g.mutable_header(), stamp_ns, 1, "world", "sim");
+  messages::fillHeader(g.mutable_header(), stamp_ns, goalSeq(), "world", "sim");
   messages::toProto(messages::GoalData{mission_.start_m, mission_.goal_m,
                                        config_.reference_speed_fraction * config_.max_velocity_m_s,
-                                       config_.max_velocity_m_s, 0.0},
+                                       config_.max_velocity_m_s, forest_start_s_},
                     &g);
   return g;
 }
 
+sim::RunOutcome SimNode::overallOutcome() const {
+  for (const ForestRun& r : runs_) {
+    if (r.metrics.outcome != sim::RunOutcome::kSuccess && r.metrics.outcome != sim::RunOutcome::kInProgress)
+      return r.metrics.outcome;
+  }
+  const bool any_decided = std::any_of(runs_.begin(), runs_.end(), [](const ForestRun& r) {
+    return r.metrics.outcome != sim::RunOutcome::kInProgress;
+  });
+  return any_decided ? sim::RunOutcome::kSuccess : sim::RunOutcome::kTimeout;
+}
+
 sim::RunOutcome SimNode::advanceTo(double t_s) {
+  if (ended_) return overallOutcome();
   const double yaw = mission_.headingRad();
   vehicle_->advanceTo(
       t_s, [&](double t) { return flight::controllerReference(executed_, mission_.start_m, yaw, t); });
-  return monitor_->add(vehicle_->odometry());
+  executed_.forgetBefore(t_s - 1.0);  // bounded over long runs
+  const sim::RunOutcome outcome = monitor_->add(vehicle_->odometry());
+  const bool out_of_time = config_.flight_time_s > 0.0 && t_s >= config_.flight_time_s;
+  if (outcome == sim::RunOutcome::kInProgress && !out_of_time) return outcome;
+  runs_.push_back({config_.forest.seed + runs_.size(), forest_start_s_, mission_, monitor_->metrics()});
+  if (out_of_time || static_cast<int>(runs_.size()) >= config_.forests) {
+    ended_ = true;
+    return overallOutcome();
+  }
+  // The next forest starts where the vehicle is.
+  if (Status s = enterForest(vehicle_->odometry().position_m.head<2>(), t_s); !s) {
+    stats_.last_error = "sim: cannot make the next forest: " + s.message();
+    ended_ = true;
+    return overallOutcome();
+  }
+  return sim::RunOutcome::kInProgress;
 }
 
 msg::Odometry SimNode::odometry() {

@@ -2,10 +2,15 @@
 // The simulator service's logic: the forest, the vehicle (rigid body + Lee controller tracking the
 // trajectory messages' committed spline), the stereo camera and the ground-truth run monitor. It stands
 // in for a real camera and autopilot on the same topics.
+//
+// Successive forests (long runs in one clock): when a forest's outcome is decided and more are due, the
+// next one (seed + 1, ...) is placed so that its start is where the vehicle is, the world becomes that
+// forest alone (the last one lies behind the camera) and a new goal is published; the vehicle flies on.
 
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <vector>
 
 #include "scrollgrid/messages.pb.h"
 #include "scrollgrid/planning/committed_trajectory.h"
@@ -25,7 +30,17 @@ struct SimNodeConfig {
   double max_velocity_m_s = 2.0;
   double reference_speed_fraction = 0.75;
   sim::RunMonitorParams monitor;
+  int forests = 1;             // flown one after the other, seeds forest.seed, forest.seed + 1, ...
+  double flight_time_s = 0.0;  // > 0: the run ends after this much flight time, whatever the forests
   Status validate() const;
+};
+
+// One forest of the run, once decided (or cut by flight_time_s: kInProgress).
+struct ForestRun {
+  std::uint64_t seed = 0;
+  double start_s = 0.0;  // flight time when the vehicle entered it
+  sim::Mission mission;
+  sim::RunMetrics metrics;
 };
 
 struct SimNodeStats {
@@ -37,12 +52,18 @@ class SimNode {
  public:
   static Result<SimNode> create(const SimNodeConfig& config);
 
-  const sim::Mission& mission() const { return mission_; }
+  const sim::Mission& mission() const { return mission_; }  // of the current forest
   const sim::Forest& forest() const { return *forest_; }
-  msg::Goal goal(std::int64_t stamp_ns) const;  // start, goal and the reference's speed; leaves at t = 0
+  // Start, goal and the reference's speed in the current forest; the reference leaves when the vehicle
+  // entered it. Its sequence number is the forest's (1, 2, ...).
+  msg::Goal goal(std::int64_t stamp_ns) const;
+  std::uint64_t goalSeq() const { return runs_.size() + 1; }
 
-  // Advances the vehicle to t_s and judges the outcome; returns it.
+  // Advances the vehicle to t_s and judges the run: in progress until the last forest is decided (or
+  // flight_time_s has passed), then success if every forest decided was, else the first failure.
   sim::RunOutcome advanceTo(double t_s);
+  // Forests decided so far (the current one is added when the run ends).
+  const std::vector<ForestRun>& forestRuns() const { return runs_; }
   msg::Odometry odometry();
   msg::Disparity renderDisparity();  // what the camera sees now, inline pixels
   // With camera mode sgbm: the rendered stereo pair instead, for the stereo service to match (inline).
@@ -50,12 +71,16 @@ class SimNode {
   msg::StereoPair renderStereoPair();
   Status onTrajectory(const msg::Trajectory& message);
 
-  const sim::RunMetrics& metrics() const { return monitor_->metrics(); }
+  const sim::RunMetrics& metrics() const { return monitor_->metrics(); }  // of the current forest
   const sim::Odometry& state() const { return vehicle_->odometry(); }
   const SimNodeStats& stats() const { return stats_; }
 
  private:
   SimNode() = default;
+  // Generates forest number runs_.size() and makes it the world, its start at (x, y) of start_xy_m (or
+  // its own start when unset), with a camera and a monitor on it.
+  Status enterForest(std::optional<Eigen::Vector2d> start_xy_m, double now_s);
+  sim::RunOutcome overallOutcome() const;
 
   SimNodeConfig config_;
   std::unique_ptr<sim::Forest> forest_;  // stable address: the camera and the monitor refer to it
@@ -64,6 +89,9 @@ class SimNode {
   std::unique_ptr<sim::StereoRenderer> pairs_;  // sgbm mode
   std::unique_ptr<sim::Multirotor> vehicle_;
   std::unique_ptr<sim::RunMonitor> monitor_;
+  std::vector<ForestRun> runs_;
+  double forest_start_s_ = 0.0;
+  bool ended_ = false;
   planning::CommittedTrajectory executed_;
   std::uint64_t odom_seq_ = 0, image_seq_ = 0, last_trajectory_seq_ = 0;
   SimNodeStats stats_;

@@ -31,6 +31,50 @@ TEST(Pipeline, FliesToTheGoalWithTheEdtAtItsOwnRate) {
   expectMirrorsMapper(p);
 }
 
+// Successive forests in one clock (the soak's world): each starts where the vehicle ended the last one,
+// the planner gets each new goal, and the mapper, EDT and planner carry on without a resync.
+TEST(Pipeline, SuccessiveForestsAreFlownInOneClock) {
+  ChainConfig c = smallChain(0.03, 2);
+  c.sim.forests = 3;
+  c.timeout_s = 300.0;
+  NodeChain p = NodeChain::create(c).value();
+  const ChainReport& r = p.run();
+  EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess) << sim::toString(r.outcome);
+  const std::vector<ForestRun>& runs = p.sim().forestRuns();
+  ASSERT_EQ(runs.size(), 3u);
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    SCOPED_TRACE(k);
+    EXPECT_EQ(runs[k].seed, 2 + k);
+    EXPECT_EQ(runs[k].metrics.outcome, sim::RunOutcome::kSuccess);
+    if (k == 0) continue;
+    // The next forest starts where the last one was decided: within the goal tolerance of its goal.
+    EXPECT_NEAR(runs[k].start_s, runs[k - 1].start_s + runs[k - 1].metrics.outcome_time_s, 0.1);
+    EXPECT_LT((runs[k].mission.start_m - runs[k - 1].mission.goal_m).head<2>().norm(), 0.5);
+    EXPECT_GT(runs[k].mission.goal_m.x(), runs[k - 1].mission.goal_m.x() + 10.0);
+  }
+  EXPECT_EQ(p.sim().goalSeq(), 4u);
+  EXPECT_EQ(p.edt().stats().gaps, 0u);
+  EXPECT_EQ(p.edt().stats().batches, 1u);
+  EXPECT_EQ(r.rejected, 0u);
+  (void)p.edt().update();
+  expectMirrorsMapper(p);
+}
+
+// flight_time_s ends the run in the middle of a forest: decided forests count, the cut one is recorded.
+TEST(Pipeline, FlightTimeEndsARunOfSuccessiveForests) {
+  ChainConfig c = smallChain(0.03, 2);
+  c.sim.forests = 100;
+  c.sim.flight_time_s = 30.0;
+  c.timeout_s = 300.0;
+  NodeChain p = NodeChain::create(c).value();
+  const ChainReport& r = p.run();
+  EXPECT_NEAR(r.time_s, 30.0, 0.1);
+  const std::vector<ForestRun>& runs = p.sim().forestRuns();
+  ASSERT_GE(runs.size(), 2u);
+  EXPECT_EQ(runs.back().metrics.outcome, sim::RunOutcome::kInProgress);
+  EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess);
+}
+
 TEST(Pipeline, PlannerFollowsPatchesAndCatchesUpAfterALostUpdate) {
   ChainConfig c = smallChain(0.05, 3);
   c.faults["edt_update"] = dropAll();  // the update of frame 40 is lost: the patches after it have no base

@@ -17,5 +17,6 @@ void addTimingCommand(CLI::App& app, std::function<int()>* run);
 void addLatencyCommand(CLI::App& app, std::function<int()>* run);
 void addInjectCommand(CLI::App& app, std::function<int()>* run);
 void addFaultsCommand(CLI::App& app, std::function<int()>* run);
+void addHealthCommand(CLI::App& app, std::function<int()>* run);
 
 }  // namespace scrollgrid::tools

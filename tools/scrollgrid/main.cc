@@ -18,6 +18,7 @@ int main(int argc, char** argv) {
   scrollgrid::tools::addLatencyCommand(app, &run);
   scrollgrid::tools::addInjectCommand(app, &run);
   scrollgrid::tools::addFaultsCommand(app, &run);
+  scrollgrid::tools::addHealthCommand(app, &run);
   CLI11_PARSE(app, argc, argv);
   return run ? run() : 1;
 }

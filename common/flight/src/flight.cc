@@ -53,8 +53,8 @@ sim::ReferenceState controllerReference(const planning::CommittedTrajectory& com
   return ref;
 }
 
-void writeTreesCsv(std::ostream& out, const sim::Forest& forest) {
-  out << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m\n";
+void writeTreesCsv(std::ostream& out, const sim::Forest& forest, bool header) {
+  if (header) out << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m\n";
   for (const sim::Tree& t : forest.trees()) {
     out << t.position_m.x() << ',' << t.position_m.y() << ',' << t.trunk_radius_m << ',' << t.crown_base_m
         << ',' << t.crown_radius_m << ',' << t.height_m << '\n';

@@ -1,6 +1,7 @@
 #include "scrollgrid/planning/committed_trajectory.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "scrollgrid/base/check.h"
 
@@ -41,6 +42,19 @@ CommittedTrajectory::Sample CommittedTrajectory::sample(double t_s) const {
 double CommittedTrajectory::pieceJerk(double t_s) const {
   if (empty() || t_s <= spline_->startTimeS()) return 0.0;
   return spline_->integralSquaredDerivative(3, spline_->startTimeS(), std::min(t_s, spline_->endTimeS()));
+}
+
+void CommittedTrajectory::forgetBefore(double t_s) {
+  constexpr int kBatch = 64;
+  if (empty()) return;
+  const UniformBspline& s = *spline_;
+  const int old =
+      std::min(s.numSegments() - 1, static_cast<int>(std::floor((t_s - s.startTimeS()) / s.dtS())));
+  if (old < kBatch) return;
+  const double new_start_s = s.segmentStartS(old);
+  closed_jerk_ += s.integralSquaredDerivative(3, s.startTimeS(), new_start_s);
+  std::vector<Vector3> kept(s.controlPoints().begin() + old, s.controlPoints().end());
+  spline_ = UniformBspline(s.order(), s.dtS(), new_start_s, std::move(kept));
 }
 
 double CommittedTrajectory::squaredJerkM2S5(double t_s) const { return closed_jerk_ + pieceJerk(t_s); }

@@ -67,6 +67,39 @@ TEST(EdtField, ForwardsTheTransformAndItsStamp) {
   EXPECT_GT(below_truncation, 10);  // the points do see obstacles
 }
 
+// A long flight forgets what it flew: samples after the cut and the total jerk stay as they were.
+TEST(CommittedTrajectory, ForgettingThePastKeepsSamplesAndJerk) {
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> step(0.0, 0.3);
+  planning::CommittedTrajectory full, trimmed;
+  Eigen::Vector3d p(0.0, 0.0, 1.0);
+  std::vector<Eigen::Vector3d> first;
+  for (int i = 0; i < 6; ++i) first.push_back(p += Eigen::Vector3d(0.5, step(rng), step(rng)));
+  full.commit(6, 0.5, true, 2.0, first, 2.0);
+  trimmed.commit(6, 0.5, true, 2.0, first, 2.0);
+  int trims = 0;
+  for (int k = 0; k < 400; ++k) {
+    const std::vector<Eigen::Vector3d> one{p += Eigen::Vector3d(0.5, step(rng), step(rng))};
+    full.commit(6, 0.5, false, 0.0, one, 2.0 + 0.5 * k);
+    trimmed.commit(6, 0.5, false, 0.0, one, 2.0 + 0.5 * k);
+    const double now = 2.0 + 0.5 * k;
+    const int before = trimmed.spline().numControlPoints();
+    trimmed.forgetBefore(now - 1.0);
+    trims += trimmed.spline().numControlPoints() < before ? 1 : 0;
+    for (double t : {now - 1.0, now - 0.3, now, now + 0.7}) {
+      const auto a = full.sample(t), b = trimmed.sample(t);
+      ASSERT_LT((a.position_m - b.position_m).norm(), 1e-9) << k << " " << t;
+      ASSERT_LT((a.velocity_m_s - b.velocity_m_s).norm(), 1e-9);
+      ASSERT_LT((a.acceleration_m_s2 - b.acceleration_m_s2).norm(), 1e-8);
+    }
+    const double j = full.squaredJerkM2S5(now);
+    ASSERT_NEAR(trimmed.squaredJerkM2S5(now), j, 1e-9 * (1.0 + j)) << k;
+  }
+  EXPECT_GE(trims, 5);
+  EXPECT_LT(trimmed.spline().numControlPoints(), 64 + 6 + 4);
+  EXPECT_EQ(full.spline().numControlPoints(), 406);
+}
+
 TEST(CommittedTrajectory, AppendsCommitsAndRestartsOnReset) {
   planning::TickReport first;
   first.reset = true;

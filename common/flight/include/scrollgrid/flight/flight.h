@@ -117,7 +117,7 @@ sim::ReferenceState controllerReference(const planning::CommittedTrajectory& com
                                         const Eigen::Vector3d& hover_m, double yaw_rad, double t_s);
 
 // The trees as CSV (x_m, y_m, trunk_radius_m, crown_base_m, crown_radius_m, height_m), for plots.
-void writeTreesCsv(std::ostream& out, const sim::Forest& forest);
+void writeTreesCsv(std::ostream& out, const sim::Forest& forest, bool header = true);
 
 // Called after every replanning tick with the simulated time (progress display).
 using FlightProgress = std::function<void(double time_s, const FlightResult& so_far)>;

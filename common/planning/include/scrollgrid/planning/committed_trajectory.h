@@ -32,6 +32,9 @@ class CommittedTrajectory {
   Sample sample(double t_s) const;
   // Integral of |p'''|^2 over everything flown up to t_s (eq. 5.3).
   double squaredJerkM2S5(double t_s) const;
+  // Drops the segments that end before t_s (their jerk is kept), so that a long flight holds a bounded
+  // spline; sampling before t_s is then undefined. Works in batches of 64 segments.
+  void forgetBefore(double t_s);
 
  private:
   double pieceJerk(double t_s) const;

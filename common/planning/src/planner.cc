@@ -22,6 +22,8 @@ const char* fallbackReasonName(FallbackReason reason) {
       return "collision";
     case FallbackReason::kInvalidState:
       return "invalid_state";
+    case FallbackReason::kDynamicLimits:
+      return "dynamic_limits";
   }
   return "unknown";
 }
@@ -33,6 +35,8 @@ Status PlannerOptions::validate() const {
   if (num_control_points <= num_fixed) return Status::invalid("num_control_points must exceed num_fixed");
   if (Status s = cost.validate(); !s) return s;
   if (Status s = optimizer.validate(); !s) return s;
+  if (!(limit_tolerance == 0.0 || limit_tolerance >= 1.0) || !std::isfinite(limit_tolerance))
+    return Status::invalid("limit_tolerance must be 0 (no check) or >= 1");
   if (!(max_field_age_s >= 0.0)) return Status::invalid("max_field_age_s must be >= 0");
   if (!(min_clearance_m >= 0.0) || !std::isfinite(min_clearance_m))
     return Status::invalid("min_clearance_m must be >= 0");
@@ -102,8 +106,16 @@ std::vector<double> RecedingHorizonPlanner::currentFree() const {
   return x;
 }
 
-double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts,
-                                                 const DistanceField& field) const {
+Status RecedingHorizonPlanner::setLimitTolerance(double tolerance) {
+  PlannerOptions o = options_;
+  o.limit_tolerance = tolerance;
+  if (Status s = o.validate(); !s) return s;
+  options_.limit_tolerance = tolerance;
+  return Status::ok();
+}
+
+std::vector<Vector3> RecedingHorizonPlanner::checkedSamples(const std::vector<Vector3>& pts,
+                                                            int derivative) const {
   const UniformBspline spline(options_.order, options_.dt_s, window_.startTimeS(), pts);
   const int j1 = options_.num_fixed - options_.order + 1;
   int j_end = spline.numSegments();
@@ -112,11 +124,18 @@ double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts
         std::min(j_end, j1 + static_cast<int>(std::ceil(options_.check_horizon_s / options_.dt_s - 1e-9)));
   }
   const int s = options_.check_samples_per_segment;
-  std::vector<Eigen::Vector3d> samples;
+  std::vector<Vector3> samples;
   samples.reserve(static_cast<std::size_t>(j_end - j1) * s + 1);
   for (int j = j1; j < j_end; ++j)
-    for (int i = 0; i < s; ++i) samples.push_back(spline.evaluateSegment(j, static_cast<double>(i) / s));
-  samples.push_back(spline.evaluateSegment(j_end - 1, 1.0));
+    for (int i = 0; i < s; ++i)
+      samples.push_back(spline.evaluateSegment(j, static_cast<double>(i) / s, derivative));
+  samples.push_back(spline.evaluateSegment(j_end - 1, 1.0, derivative));
+  return samples;
+}
+
+double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts,
+                                                 const DistanceField& field) const {
+  const std::vector<Vector3> samples = checkedSamples(pts, 0);
   std::vector<double> d(samples.size());
   field.distancesAt(samples, d, {});
   return *std::min_element(d.begin(), d.end());
@@ -170,10 +189,19 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
       reason = FallbackReason::kOptimizerFailed;
     } else {
       std::vector<Vector3> pts = cost_.windowPoints(sol.x.data());
-      // 3. The safety check.
+      // 3. The safety checks: clearance, then the dynamic limits.
       const double clearance = checkedClearanceM(pts, field);
+      double peak_v = 0.0, peak_a = 0.0;
+      for (const Vector3& v : checkedSamples(pts, 1)) peak_v = std::max(peak_v, v.norm());
+      for (const Vector3& a : checkedSamples(pts, 2)) peak_a = std::max(peak_a, a.norm());
+      out.planned_peak_speed_m_s = peak_v;
+      const double k = options_.limit_tolerance;
+      const CostParams& c = options_.cost;
       if (clearance < options_.min_clearance_m && options_.brake_on_collision) {
         reason = FallbackReason::kCollision;
+      } else if (k > 0.0 && ((c.max_velocity_m_s > 0.0 && peak_v > k * c.max_velocity_m_s) ||
+                             (c.max_acceleration_m_s2 > 0.0 && peak_a > k * c.max_acceleration_m_s2))) {
+        reason = FallbackReason::kDynamicLimits;
       } else {
         out.collision_ignored = clearance < options_.min_clearance_m;
         window_.controlPoints() = std::move(pts);

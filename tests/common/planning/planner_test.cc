@@ -253,6 +253,52 @@ TEST_P(PlannerTest, InvalidStateBrakes) {
   expectBrakesToRest(rep);
 }
 
+// A reference running at ten times v_max: the limits are soft cost terms, so the optimised plans
+// overshoot them. With the check (limit_tolerance 1.5) such plans are refused and the vehicle brakes;
+// every plan kept stays within 1.5 v_max.
+TEST_P(PlannerTest, PlanFarBeyondTheDynamicLimitsIsRefused) {
+  const LineReference fast = LineReference::create(Vector3(0, 0, 1), Vector3(1000, 0, 1), 20.0, 0.0).value();
+  struct Flown {
+    double peak_kept_m_s = 0.0;
+    int refused = 0;
+  };
+  auto fly = [&](double tolerance) {
+    std::unique_ptr<Planner> sut = makePlanner(GetParam());
+    EXPECT_TRUE(dynamic_cast<RecedingHorizonPlanner&>(*sut).setLimitTolerance(tolerance).isOk());
+    test::AnalyticField field = emptyWorld();
+    std::vector<Vector3> executed;
+    VehicleState s{0.0, Vector3(0, 0, 1), Vector3::Zero()};
+    Flown f;
+    for (int n = 0; n < 16; ++n) {
+      s.time_s = 0.5 * n;
+      if (n > 0) {
+        const UniformBspline flown(6, 0.5, 0.0, executed);
+        s.position_m = flown.evaluate(s.time_s);
+        s.velocity_m_s = flown.evaluate(s.time_s, 1);
+      }
+      field.setStampS(s.time_s);
+      const TickReport rep = sut->tick(s, field, fast).value();
+      if (rep.fallback == FallbackReason::kDynamicLimits) {
+        ++f.refused;
+        EXPECT_GT(rep.planned_peak_speed_m_s, 1.5 * 2.0);
+      } else {
+        EXPECT_EQ(rep.fallback, FallbackReason::kNone);
+        f.peak_kept_m_s = std::max(f.peak_kept_m_s, rep.planned_peak_speed_m_s);
+      }
+      executed.insert(executed.end(), rep.committed_m.begin(), rep.committed_m.end());
+    }
+    return f;
+  };
+  const Flown unchecked = fly(0.0);
+  EXPECT_EQ(unchecked.refused, 0);
+  EXPECT_GT(unchecked.peak_kept_m_s, 1.5 * 2.0);  // the scenario does overshoot
+  const Flown checked = fly(1.5);
+  EXPECT_GT(checked.refused, 0);
+  EXPECT_LE(checked.peak_kept_m_s, 1.5 * 2.0);
+  std::unique_ptr<Planner> p = makePlanner(GetParam());
+  EXPECT_FALSE(dynamic_cast<RecedingHorizonPlanner&>(*p).setLimitTolerance(0.5).isOk());
+}
+
 // Where a cruise in the open (tickAfterCruise) is at t = 4 s.
 double cruiseXAt4(bool guided) {
   std::unique_ptr<Planner> p = makePlanner(guided);

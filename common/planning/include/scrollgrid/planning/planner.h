@@ -43,6 +43,7 @@ enum class FallbackReason : std::uint8_t {
   kOptimizerFailed,  // NLopt failed or produced a non-finite result
   kCollision,        // the optimised plan comes closer than min_clearance_m to an obstacle
   kInvalidState,     // non-finite position or velocity
+  kDynamicLimits,    // the optimised plan exceeds limit_tolerance times the velocity or acceleration limit
 };
 const char* fallbackReasonName(FallbackReason reason);
 
@@ -69,6 +70,9 @@ struct PlannerOptions {
   int check_samples_per_segment = 20;
   double check_horizon_s = 0.0;    // checked span from the first free segment, 0: to the window end
   bool brake_on_collision = true;  // false: commit a colliding plan (ewok), reported in the tick
+  // The cost's velocity and acceleration limits are soft; a plan whose peak speed or acceleration over
+  // the checked span exceeds them by this factor is refused (braking instead). 0: no check.
+  double limit_tolerance = 1.25;
   double brake_deceleration_m_s2 = 3.0;
   double reset_distance_m = 1.0;  // re-initialise when the state is this far from the plan
 
@@ -91,6 +95,7 @@ struct TickReport {
   int evaluations = 0;                   // objective evaluations, all candidates
   int candidates = 0;                    // optimisations run
   double planned_min_clearance_m = 0.0;  // over the checked span of the plan that was kept
+  double planned_peak_speed_m_s = 0.0;   // of the optimised plan over the checked span (0 without one)
   double solve_time_s = 0.0;
 
   bool braking() const { return fallback != FallbackReason::kNone; }
@@ -123,6 +128,7 @@ class RecedingHorizonPlanner : public Planner {
   // below min_clearance_m is braked for or committed.
   Status setOptimizerOptions(const OptimizerOptions& optimizer);
   void setBrakeOnCollision(bool brake) { options_.brake_on_collision = brake; }
+  Status setLimitTolerance(double tolerance);  // PlannerOptions::limit_tolerance
 
  protected:
   struct SolveInput {
@@ -146,6 +152,9 @@ class RecedingHorizonPlanner : public Planner {
 
   // Minimum field distance over the checked span of window points pts.
   double checkedClearanceM(const std::vector<Vector3>& pts, const DistanceField& field) const;
+  // Samples of the checked span of the window with control points pts: from the first free segment to
+  // the window's end or check_horizon_s, check_samples_per_segment per segment, of the given derivative.
+  std::vector<Vector3> checkedSamples(const std::vector<Vector3>& pts, int derivative) const;
   // The free points of window_ as a WindowCost vector.
   std::vector<double> currentFree() const;
   double firstFreeSegmentStartS() const {

@@ -175,23 +175,30 @@ def plot_soak(directory, warmup_s):
     rows, flat = [], True
     for p in processes:
         uptime = series.get((p, "uptime_s"), [])
-        rss = series.get((p, "rss_mb"), [])
-        if not rss or not uptime:
+        if not uptime:
             continue
         start = uptime[0][0] - uptime[0][1]  # wall time the process started
-        after = [v for t, v in rss if t - start >= warmup_s]
-        if len(after) < 2:
-            rows.append((p, "-", "-", "-", "-", "too short"))
-            continue
-        change = 100.0 * (after[-1] - after[0]) / after[0]
-        spread = 100.0 * (max(after) - min(after)) / after[0]
-        ok = abs(change) <= 1.0 and spread <= 1.0
-        flat = flat and ok
-        rows.append((p, "%.1f" % after[0], "%.1f" % after[-1], "%+.2f %%" % change, "%.2f %%" % spread,
-                     "flat" if ok else "NOT flat"))
-    print("resident size after %.0f s of warm-up (MiB; rss_mb of the health messages)" % warmup_s)
-    print("| process | after warm-up | at the end | change | max - min | |")
-    print("|---|---|---|---|---|---|")
+        row = [p]
+        for key in ("rss_anon_mb", "rss_mb"):
+            after = [v for t, v in series.get((p, key), []) if t - start >= warmup_s]
+            if len(after) < 2:
+                row += ["-", "-", "-", "-"] + (["no data"] if key == "rss_anon_mb" else [])
+                flat = flat and key != "rss_anon_mb"
+                continue
+            change = 100.0 * (after[-1] - after[0]) / after[0]
+            spread = 100.0 * (max(after) - min(after)) / after[0]
+            row += ["%.2f" % after[0], "%.2f" % after[-1], "%+.2f %%" % change, "%.2f %%" % spread]
+            if key == "rss_anon_mb":
+                ok = abs(change) <= 1.0 and spread <= 1.0
+                flat = flat and ok
+                row.append("flat" if ok else "NOT flat")
+        rows.append(tuple(row))
+    print("resident memory after %.0f s of warm-up (MiB, from the health messages): private (rss_anon_mb:"
+          " heap and stacks), then all (rss_mb: with mapped libraries and shared memory, whose pages come"
+          " and go with the page cache)" % warmup_s)
+    print("| process | private after warm-up | at the end | change | max - min | | all after warm-up |"
+          " at the end | change | max - min |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print("| %s |" % " | ".join(r))
 
@@ -213,15 +220,18 @@ def plot_soak(directory, warmup_s):
             lf, ll = thirds(lat)
             lat_txt = "%.2f / %.2f" % (median(lf), median(ll))
         print("| %s | %s | %d / %d | %s |" % (p, topic, max(first), max(last), lat_txt))
-    print("\nmemory flat (within 1 %% after warm-up): %s" % ("yes" if flat and rows else "no"))
+    print("\nprivate memory flat (within 1 %% after warm-up): %s" % ("yes" if flat and rows else "no"))
 
     fig, (a, b) = plt.subplots(2, 1, figsize=(10, 8), sharex=True)
-    for p in processes:
-        rss = series.get((p, "rss_mb"), [])
-        if rss:
-            a.plot([t / 60 for t, _ in rss], [v for _, v in rss], label=p)
+    for i, p in enumerate(processes):
+        colour = plt.rcParams["axes.prop_cycle"].by_key()["color"][i % 10]
+        for key, style in (("rss_anon_mb", "-"), ("rss_mb", ":")):
+            rss = series.get((p, key), [])
+            if rss:
+                a.plot([t / 60 for t, _ in rss], [v for _, v in rss], style, color=colour,
+                       label=p if key == "rss_anon_mb" else None)
     a.axvline(warmup_s / 60, color="grey", ls="--", lw=1, label="end of warm-up")
-    a.set_ylabel("resident size [MiB]")
+    a.set_ylabel("resident memory [MiB]\n(solid: private, dotted: all)")
     a.set_yscale("log")
     a.grid(alpha=0.3)
     a.legend(loc="upper left", ncol=3)

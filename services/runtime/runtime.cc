@@ -256,16 +256,20 @@ void Bus::publishHealth(Health& health, double uptime_s) {
     (*h.mutable_stats())["backlog_" + topic] = static_cast<double>(most);
     most = 0;
   }
-  (*h.mutable_stats())["rss_mb"] = residentMiB();
+  const ResidentMiB rss = residentMiB();
+  (*h.mutable_stats())["rss_mb"] = rss.total;
+  (*h.mutable_stats())["rss_anon_mb"] = rss.anonymous;
   h.set_last_error(health.last_error);
   if (health_writer_) (void)publish(*health_writer_, h);
 }
 
-double residentMiB() {
+ResidentMiB residentMiB() {
   std::ifstream statm("/proc/self/statm");
-  long long size_pages = 0, resident_pages = 0;
-  if (!(statm >> size_pages >> resident_pages)) return 0.0;
-  return static_cast<double>(resident_pages) * static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+  long long size_pages = 0, resident_pages = 0, shared_pages = 0;
+  if (!(statm >> size_pages >> resident_pages >> shared_pages)) return {};
+  const double mib = static_cast<double>(sysconf(_SC_PAGESIZE)) / (1024.0 * 1024.0);
+  return {static_cast<double>(resident_pages) * mib,
+          static_cast<double>(resident_pages - shared_pages) * mib};
 }
 
 std::string topicName(const std::string& topic) {

@@ -223,8 +223,13 @@ std::vector<M> takeMessages(transport::Reader& reader, Health* health, std::uint
   return out;
 }
 
-// This process's resident set size in MiB (/proc/self/statm), 0 where unknown; published as rss_mb.
-double residentMiB();
+// This process's resident memory in MiB (/proc/self/statm), 0 where unknown: all of it (published as
+// rss_mb), and its private part (rss_anon_mb: resident minus shared, that is heap and stacks without the
+// mapped libraries and shared-memory segments, whose pages come and go with the page cache).
+struct ResidentMiB {
+  double total = 0.0, anonymous = 0.0;
+};
+ResidentMiB residentMiB();
 
 // Runs body every period until stopRequested().
 void runEvery(std::chrono::milliseconds period, const std::function<void()>& body);

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <thread>
 #include <unistd.h>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -23,6 +24,19 @@ std::string writeYaml(const std::string& text) {
   const std::string path = "/tmp/scrollgrid_runtime_test_" + std::to_string(getpid()) + ".yaml";
   std::ofstream(path) << text;
   return path;
+}
+
+// The health's resident sizes: 64 MiB touched on the heap show in the private part.
+TEST(Runtime, ResidentMemoryCountsWhatTheHeapTouches) {
+  const ResidentMiB before = residentMiB();
+  EXPECT_GT(before.anonymous, 0.0);
+  EXPECT_GE(before.total, before.anonymous);
+  std::vector<char> block(64u << 20);
+  for (std::size_t i = 0; i < block.size(); i += 4096) block[i] = static_cast<char>(i >> 12);
+  const ResidentMiB after = residentMiB();
+  EXPECT_GT(after.anonymous - before.anonymous, 60.0);
+  EXPECT_GT(after.total - before.total, 60.0);
+  EXPECT_EQ(block[4096 * 5], 5);
 }
 
 TEST(Runtime, FaultSpecsComeFromYamlThenTheProcessSectionThenTheEnvironment) {

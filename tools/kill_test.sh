@@ -2,7 +2,8 @@
 # tools/kill_test.sh: kill -9 each service in turn during a flight of the pipeline under supervisord, and
 # report per service: how often the supervisor restarted it, what shows it rejoined (the EDT
 # resynchronising from a keyframe, the planner back on a full field), the flight's outcome and minimum
-# clearance, and the shared-memory segments left after the clean shutdown of everything.
+# clearance, and the shared-memory segments and runtime files (tools/pipeline.sh) left after the clean
+# shutdown of everything.
 #
 #   tools/kill_test.sh [--no-build] [SERVICE...]     (default: mapper edt planner stereo)
 #
@@ -55,12 +56,13 @@ PY
   resyncs=$(grep -c "resynchronised from keyframe" "$SCROLLGRID_RUN_DIR/edt.log" 2>/dev/null || true)
   full=$(grep -c "full field requested" "$SCROLLGRID_RUN_DIR/edt.log" 2>/dev/null || true)
   left=$(grep -o "shared-memory segments left: [0-9]*" "$out" | grep -o "[0-9]*$" || echo "?")
-  rows+=("| $svc | 2 | $restarts | ${resyncs:-0} | ${full:-0} | $outcome after $time_s s | $clearance m | $left |")
-  [[ $restarts == 2 && $outcome != collision && $left == 0 ]] || rc=1
+  files=$(grep -o "runtime files left: [0-9]*" "$out" | grep -o "[0-9]*$" || echo "?")
+  rows+=("| $svc | 2 | $restarts | ${resyncs:-0} | ${full:-0} | $outcome after $time_s s | $clearance m | $left | $files |")
+  [[ $restarts == 2 && $outcome != collision && $left == 0 && $files == 0 ]] || rc=1
   if [[ $outcome == success && $rc == 0 ]]; then rm -rf "$SCROLLGRID_RUN_DIR" "$out"; else echo "  kept $SCROLLGRID_RUN_DIR"; fi
 done
 echo
-echo "| killed | kills | restarted | EDT resyncs from keyframes | full fields requested of the EDT | flight | min clearance | segments left |"
-echo "|---|---:|---:|---:|---:|---|---:|---:|"
+echo "| killed | kills | restarted | EDT resyncs from keyframes | full fields requested of the EDT | flight | min clearance | segments left | runtime files left |"
+echo "|---|---:|---:|---:|---:|---|---:|---:|---:|"
 printf '%s\n' "${rows[@]}"
 exit "$rc"

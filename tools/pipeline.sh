@@ -64,4 +64,7 @@ for p in sim stereo mapper edt planner planner_ewok; do
 done
 leftover=$(ls /dev/shm | grep -c "^scrollgrid\.$SCROLLGRID_DOMAIN\." || true)
 echo "shared-memory segments left: $leftover"
+# Runtime files (the mapper's crash-recovery state, the supervisor's socket and pid) go with a clean stop.
+stale=$(cd "$SCROLLGRID_RUN_DIR" && ls -d mapper.state mapper.state.tmp supervisor.sock supervisord.pid 2>/dev/null || true)
+echo "runtime files left: $(echo -n "$stale" | grep -c . || true)${stale:+ ($(echo $stale))}"
 /usr/bin/python3 tools/plot_results.py flight "$SCROLLGRID_RUN_DIR/flight"

@@ -38,7 +38,8 @@ if [[ $which == tsan || $which == both ]]; then
   if [[ $(cat /proc/sys/vm/mmap_rnd_bits 2>/dev/null || echo 28) -gt 28 ]]; then
     run=(setarch "$(uname -m)" -R)
   fi
-  TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1} \
+  # tools/tsan.supp: races inside Debian's uninstrumented Cyclone DDS (the reason is in the file).
+  TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/tools/tsan.supp} \
     "${run[@]}" ctest --test-dir build-tsan --output-on-failure -j"$jobs" "$@" || rc=1
 fi
 exit "$rc"

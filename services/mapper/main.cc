@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
   std::string state_file;
   app.add_option("--map", config.map, "Map spec (key[@cell_m])");
   app.add_option("--state-file", state_file,
-                 "Where the grid is saved with every keyframe and restored from on start (empty: not kept)");
+                 "Where the grid is saved with every keyframe and restored from on start, for a restart after a "
+                 "crash; a clean stop removes it (empty: not kept)");
   CLI11_PARSE(app, argc, argv);
   Result<ConfigSection> cfg = ConfigSection::load(app, "mapper", common);
   if (!cfg) return spdlog::error("{}", cfg.status().message()), 2;
@@ -117,5 +118,10 @@ int main(int argc, char** argv) {
                health.invalid, node.value().stats().keyframes);
   spdlog::info("mapper latency: {}", latencySummary(health));
   if (!health.faults.empty()) spdlog::info("mapper injected faults: {}", faultSummary(health));
+  if (!state_file.empty()) {  // stopped on purpose: nothing to continue, nothing left behind
+    std::error_code ignored;
+    std::filesystem::remove(state_file, ignored);
+    std::filesystem::remove(state_file + ".tmp", ignored);
+  }
   return 0;
 }

@@ -238,27 +238,31 @@ void Bus::publishHealth(Health& health, double uptime_s) {
   h.set_received(health.received);
   h.set_dropped(health.dropped);
   h.set_invalid(health.invalid);
-  for (const auto& [k, v] : health.stats) (*h.mutable_stats())[k] = v;
+  std::map<std::string, double> stats = health.stats;
   for (const auto& [topic, f] : health.faults) {
-    auto& s = *h.mutable_stats();
-    s["faults_" + topic + "_dropped"] = static_cast<double>(f.dropped);
-    s["faults_" + topic + "_delayed"] = static_cast<double>(f.delayed);
-    s["faults_" + topic + "_duplicated"] = static_cast<double>(f.duplicated);
-    s["faults_" + topic + "_reordered"] = static_cast<double>(f.reordered);
-    s["faults_" + topic + "_truncated"] = static_cast<double>(f.truncated);
-    s["faults_" + topic + "_corrupted"] = static_cast<double>(f.corrupted);
+    stats["faults_" + topic + "_dropped"] = static_cast<double>(f.dropped);
+    stats["faults_" + topic + "_delayed"] = static_cast<double>(f.delayed);
+    stats["faults_" + topic + "_duplicated"] = static_cast<double>(f.duplicated);
+    stats["faults_" + topic + "_reordered"] = static_cast<double>(f.reordered);
+    stats["faults_" + topic + "_truncated"] = static_cast<double>(f.truncated);
+    stats["faults_" + topic + "_corrupted"] = static_cast<double>(f.corrupted);
   }
   for (const auto& [k, l] : health.latency_ms) {
-    (*h.mutable_stats())[k + "_p50_ms"] = l.percentile(50);
-    (*h.mutable_stats())[k + "_p99_ms"] = l.percentile(99);
+    stats[k + "_p50_ms"] = l.percentile(50);
+    stats[k + "_p99_ms"] = l.percentile(99);
   }
   for (auto& [topic, most] : health.backlog) {
-    (*h.mutable_stats())["backlog_" + topic] = static_cast<double>(most);
+    stats["backlog_" + topic] = static_cast<double>(most);
     most = 0;
   }
   const ResidentMiB rss = residentMiB();
-  (*h.mutable_stats())["rss_mb"] = rss.total;
-  (*h.mutable_stats())["rss_anon_mb"] = rss.anonymous;
+  stats["rss_mb"] = rss.total;
+  stats["rss_anon_mb"] = rss.anonymous;
+  for (const auto& [key, value] : stats) {
+    msg::Health::Stat* entry = h.add_stats();
+    entry->set_key(key);
+    entry->set_value(value);
+  }
   h.set_last_error(health.last_error);
   if (health_writer_) (void)publish(*health_writer_, h);
 }

@@ -2,7 +2,8 @@
 // ideal) or stereo pairs (sgbm, matched by scrollgrid-stereo) out at the camera rate, trajectories in; the
 // goal on a latched topic. The flight clock starts with the first trajectory (the vehicle hovers at the start
 // until then) and the process exits when the run monitor decides: success, collision or timeout, written to
-// --out as summary.json, path.csv and trees.csv.
+// --out as summary.json, path.csv and trees.csv. With --forests N it flies N forests one after the other
+// in one clock, a new goal for each (SimNode), until the last is decided or --flight-time has passed.
 
 #include <algorithm>
 #include <chrono>

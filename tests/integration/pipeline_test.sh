@@ -34,6 +34,7 @@ cat "$out"
 grep -q '"outcome": "success"' "$SCROLLGRID_RUN_DIR/flight/summary.json" || fail "the flight did not reach the goal"
 grep -q "resynchronised from keyframe" "$SCROLLGRID_RUN_DIR/edt.log" || fail "the EDT never resynchronised"
 grep -q "shared-memory segments left: 0" "$out" || fail "shared memory left behind"
+grep -q "runtime files left: 0" "$out" || fail "runtime files left behind"
 ls /dev/shm | grep -q "^scrollgrid\.$SCROLLGRID_DOMAIN\." && fail "shared memory left behind"
 rm -rf "$SCROLLGRID_RUN_DIR"
 

@@ -61,7 +61,7 @@ int runHealth(const HealthOptions& o) {
       row("received", static_cast<double>(h.received()));
       row("dropped", static_cast<double>(h.dropped()));
       row("invalid", static_cast<double>(h.invalid()));
-      for (const auto& [key, value] : h.stats()) row(key, value);
+      for (const msg::Health::Stat& stat : h.stats()) row(stat.key(), stat.value());
       ++messages;
     }
     csv.flush();

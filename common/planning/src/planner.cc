@@ -133,6 +133,14 @@ std::vector<Vector3> RecedingHorizonPlanner::checkedSamples(const std::vector<Ve
   return samples;
 }
 
+bool RecedingHorizonPlanner::brakingIsClear(const DistanceField& field) const {
+  std::vector<Vector3> pts = window_.controlPoints();
+  const std::vector<Vector3> brake =
+      brakingFreePoints(window_, options_.num_fixed, options_.brake_deceleration_m_s2);
+  std::copy(brake.begin(), brake.end(), pts.begin() + options_.num_fixed);
+  return checkedClearanceM(pts, field) >= options_.min_clearance_m;
+}
+
 double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts,
                                                  const DistanceField& field) const {
   const std::vector<Vector3> samples = checkedSamples(pts, 0);
@@ -197,10 +205,14 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
       out.planned_peak_speed_m_s = peak_v;
       const double k = options_.limit_tolerance;
       const CostParams& c = options_.cost;
+      const bool beyond_limits =
+          k > 0.0 && ((c.max_velocity_m_s > 0.0 && peak_v > k * c.max_velocity_m_s) ||
+                      (c.max_acceleration_m_s2 > 0.0 && peak_a > k * c.max_acceleration_m_s2));
       if (clearance < options_.min_clearance_m && options_.brake_on_collision) {
         reason = FallbackReason::kCollision;
-      } else if (k > 0.0 && ((c.max_velocity_m_s > 0.0 && peak_v > k * c.max_velocity_m_s) ||
-                             (c.max_acceleration_m_s2 > 0.0 && peak_a > k * c.max_acceleration_m_s2))) {
+      } else if (beyond_limits && clearance >= options_.min_clearance_m && brakingIsClear(field)) {
+        // A clear plan beyond the limits is refused only where braking instead is clear too: a fast
+        // swerve around an obstacle is safer than braking into it.
         reason = FallbackReason::kDynamicLimits;
       } else {
         out.collision_ignored = clearance < options_.min_clearance_m;

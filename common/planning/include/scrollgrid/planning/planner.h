@@ -71,7 +71,8 @@ struct PlannerOptions {
   double check_horizon_s = 0.0;    // checked span from the first free segment, 0: to the window end
   bool brake_on_collision = true;  // false: commit a colliding plan (ewok), reported in the tick
   // The cost's velocity and acceleration limits are soft; a plan whose peak speed or acceleration over
-  // the checked span exceeds them by this factor is refused (braking instead). 0: no check.
+  // the checked span exceeds them by this factor is refused (braking instead), unless braking would come
+  // closer than min_clearance_m to an obstacle. 0: no check.
   double limit_tolerance = 1.25;
   double brake_deceleration_m_s2 = 3.0;
   double reset_distance_m = 1.0;  // re-initialise when the state is this far from the plan
@@ -152,6 +153,8 @@ class RecedingHorizonPlanner : public Planner {
 
   // Minimum field distance over the checked span of window points pts.
   double checkedClearanceM(const std::vector<Vector3>& pts, const DistanceField& field) const;
+  // Whether braking along the current window (the fallback) keeps min_clearance_m over the checked span.
+  bool brakingIsClear(const DistanceField& field) const;
   // Samples of the checked span of the window with control points pts: from the first free segment to
   // the window's end or check_horizon_s, check_samples_per_segment per segment, of the given derivative.
   std::vector<Vector3> checkedSamples(const std::vector<Vector3>& pts, int derivative) const;

@@ -141,12 +141,22 @@ bool RecedingHorizonPlanner::brakingIsClear(const DistanceField& field) const {
   return checkedClearanceM(pts, field) >= options_.min_clearance_m;
 }
 
-double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts,
-                                                 const DistanceField& field) const {
+std::vector<double> RecedingHorizonPlanner::checkedDistancesM(const std::vector<Vector3>& pts,
+                                                              const DistanceField& field) const {
   const std::vector<Vector3> samples = checkedSamples(pts, 0);
   std::vector<double> d(samples.size());
   field.distancesAt(samples, d, {});
-  return *std::min_element(d.begin(), d.end());
+  return d;
+}
+
+double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts,
+                                                 const DistanceField& field) const {
+  constexpr double kEscapeToleranceM = 0.02;  // interpolation noise of the field along a plan moving away
+  const std::vector<double> d = checkedDistancesM(pts, field);
+  const double lowest = *std::min_element(d.begin(), d.end());
+  const double m = options_.min_clearance_m;
+  if (d.front() < m && lowest >= d.front() - kEscapeToleranceM && d.back() >= m) return m;  // an escape
+  return lowest;
 }
 
 Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const DistanceField& field,
@@ -216,9 +226,10 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
         reason = FallbackReason::kDynamicLimits;
       } else {
         out.collision_ignored = clearance < options_.min_clearance_m;
+        const std::vector<double> d = checkedDistancesM(pts, field);
+        out.planned_min_clearance_m = *std::min_element(d.begin(), d.end());
         window_.controlPoints() = std::move(pts);
         out.cost = sol.cost;
-        out.planned_min_clearance_m = clearance;
       }
     }
   }
@@ -229,8 +240,12 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
     const std::vector<double> x = currentFree();
     out.cost = CostBreakdown{};
     (void)cost_.total(x.data(), nullptr, &out.cost);
-    out.planned_min_clearance_m = state_ok ? checkedClearanceM(window_.controlPoints(), field)
-                                           : std::numeric_limits<double>::quiet_NaN();
+    if (state_ok) {
+      const std::vector<double> d = checkedDistancesM(window_.controlPoints(), field);
+      out.planned_min_clearance_m = *std::min_element(d.begin(), d.end());
+    } else {
+      out.planned_min_clearance_m = std::numeric_limits<double>::quiet_NaN();
+    }
   }
   out.fallback = reason;
   cost_.setField(nullptr);  // the field is only borrowed for the tick

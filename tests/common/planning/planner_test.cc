@@ -299,6 +299,34 @@ TEST_P(PlannerTest, PlanFarBeyondTheDynamicLimitsIsRefused) {
   EXPECT_FALSE(dynamic_cast<RecedingHorizonPlanner&>(*p).setLimitTolerance(0.5).isOk());
 }
 
+// A vehicle hovering inside the clearance margin (0.25 m from a wall behind it, the margin 0.35 m) is not
+// stuck braking forever: a plan that moves away, never closer than where it starts, is an escape.
+TEST_P(PlannerTest, VehicleInsideTheMarginEscapes) {
+  test::AnalyticField wall = test::makeWall(-20.25, 20.0, -30.0, 30.0, 20.0);
+  std::unique_ptr<Planner> sut = makePlanner(GetParam());
+  const LineReference ref = lineAlongX();
+  std::vector<Vector3> executed;
+  VehicleState s{0.0, Vector3(0, 0, 1), Vector3::Zero()};
+  ASSERT_LT(wall.distanceAt(s.position_m, nullptr), 0.3);
+  int clear_ticks = 0;
+  for (int n = 0; n < 8; ++n) {
+    s.time_s = 0.5 * n;
+    if (n > 0) {
+      const UniformBspline flown(6, 0.5, 0.0, executed);
+      s.position_m = flown.evaluate(s.time_s);
+      s.velocity_m_s = flown.evaluate(s.time_s, 1);
+    }
+    wall.setStampS(s.time_s);
+    const TickReport rep = sut->tick(s, wall, ref).value();
+    clear_ticks += rep.fallback == FallbackReason::kNone ? 1 : 0;
+    EXPECT_GE(rep.planned_min_clearance_m, 0.25 - 0.03) << "tick " << n;  // never closer than the start
+    executed.insert(executed.end(), rep.committed_m.begin(), rep.committed_m.end());
+  }
+  EXPECT_GE(clear_ticks, 5);
+  EXPECT_GT(s.position_m.x(), 1.0);  // it left the margin
+  EXPECT_GT(wall.distanceAt(s.position_m, nullptr), 0.35);
+}
+
 // Where a cruise in the open (tickAfterCruise) is at t = 4 s.
 double cruiseXAt4(bool guided) {
   std::unique_ptr<Planner> p = makePlanner(guided);

@@ -19,9 +19,10 @@ int main(int argc, char** argv) {
   MapperConfig config;
   std::string state_file;
   app.add_option("--map", config.map, "Map spec (key[@cell_m])");
-  app.add_option("--state-file", state_file,
-                 "Where the grid is saved with every keyframe and restored from on start, for a restart after a "
-                 "crash; a clean stop removes it (empty: not kept)");
+  app.add_option(
+      "--state-file", state_file,
+      "Where the grid is saved with every keyframe and restored from on start, for a restart after a "
+      "crash; a clean stop removes it (empty: not kept)");
   CLI11_PARSE(app, argc, argv);
   Result<ConfigSection> cfg = ConfigSection::load(app, "mapper", common);
   if (!cfg) return spdlog::error("{}", cfg.status().message()), 2;

@@ -9,6 +9,11 @@
 #include "scrollgrid/planning/window_fit.h"
 
 namespace scrollgrid::planning {
+namespace {
+
+double lowest(const std::vector<double>& d) { return *std::min_element(d.begin(), d.end()); }
+
+}  // namespace
 
 const char* fallbackReasonName(FallbackReason reason) {
   switch (reason) {
@@ -153,10 +158,10 @@ double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts
                                                  const DistanceField& field) const {
   constexpr double kEscapeToleranceM = 0.02;  // interpolation noise of the field along a plan moving away
   const std::vector<double> d = checkedDistancesM(pts, field);
-  const double lowest = *std::min_element(d.begin(), d.end());
+  const double least = lowest(d);
   const double m = options_.min_clearance_m;
-  if (d.front() < m && lowest >= d.front() - kEscapeToleranceM && d.back() >= m) return m;  // an escape
-  return lowest;
+  if (d.front() < m && least >= d.front() - kEscapeToleranceM && d.back() >= m) return m;  // an escape
+  return least;
 }
 
 Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const DistanceField& field,
@@ -226,8 +231,7 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
         reason = FallbackReason::kDynamicLimits;
       } else {
         out.collision_ignored = clearance < options_.min_clearance_m;
-        const std::vector<double> d = checkedDistancesM(pts, field);
-        out.planned_min_clearance_m = *std::min_element(d.begin(), d.end());
+        out.planned_min_clearance_m = lowest(checkedDistancesM(pts, field));
         window_.controlPoints() = std::move(pts);
         out.cost = sol.cost;
       }
@@ -240,12 +244,8 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
     const std::vector<double> x = currentFree();
     out.cost = CostBreakdown{};
     (void)cost_.total(x.data(), nullptr, &out.cost);
-    if (state_ok) {
-      const std::vector<double> d = checkedDistancesM(window_.controlPoints(), field);
-      out.planned_min_clearance_m = *std::min_element(d.begin(), d.end());
-    } else {
-      out.planned_min_clearance_m = std::numeric_limits<double>::quiet_NaN();
-    }
+    out.planned_min_clearance_m = state_ok ? lowest(checkedDistancesM(window_.controlPoints(), field))
+                                           : std::numeric_limits<double>::quiet_NaN();
   }
   out.fallback = reason;
   cost_.setField(nullptr);  // the field is only borrowed for the tick

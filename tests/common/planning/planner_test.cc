@@ -159,15 +159,14 @@ TEST_P(PlannerTest, ResetsWhenTheVehicleIsFarFromThePlan) {
 
 // --- fallback ---
 
-// Flies some ticks in the open, then runs one more tick with the given field and state (and before it,
-// before_last on the planner).
-TickReport tickAfterCruise(Planner& sut, const DistanceField& last_field, bool nan_state = false,
-                           const std::function<void(Planner&)>& before_last = {}) {
-  test::AnalyticField field = emptyWorld();
-  const LineReference ref = lineAlongX();
+// Ticks every 0.5 s from rest at (0, 0, 1), the vehicle flying exactly what was committed; field's
+// stamp follows the clock. Calls report(n, tick) after each tick; returns what was committed.
+std::vector<Vector3> flyTicks(
+    Planner& sut, test::AnalyticField& field, const LineReference& ref, int ticks,
+    const std::function<void(int, const VehicleState&, const TickReport&)>& report) {
   std::vector<Vector3> executed;
   VehicleState s{0.0, Vector3(0, 0, 1), Vector3::Zero()};
-  for (int n = 0; n < 8; ++n) {
+  for (int n = 0; n < ticks; ++n) {
     s.time_s = 0.5 * n;
     if (n > 0) {
       const UniformBspline flown(6, 0.5, 0.0, executed);
@@ -176,9 +175,23 @@ TickReport tickAfterCruise(Planner& sut, const DistanceField& last_field, bool n
     }
     field.setStampS(s.time_s);
     const TickReport rep = sut.tick(s, field, ref).value();
-    EXPECT_EQ(rep.fallback, FallbackReason::kNone) << "tick " << n;
+    report(n, s, rep);
     executed.insert(executed.end(), rep.committed_m.begin(), rep.committed_m.end());
   }
+  return executed;
+}
+
+// Flies some ticks in the open, then runs one more tick with the given field and state (and before it,
+// before_last on the planner).
+TickReport tickAfterCruise(Planner& sut, const DistanceField& last_field, bool nan_state = false,
+                           const std::function<void(Planner&)>& before_last = {}) {
+  test::AnalyticField field = emptyWorld();
+  const LineReference ref = lineAlongX();
+  const std::vector<Vector3> executed =
+      flyTicks(sut, field, ref, 8, [](int n, const VehicleState&, const TickReport& rep) {
+        EXPECT_EQ(rep.fallback, FallbackReason::kNone) << "tick " << n;
+      });
+  VehicleState s;
   const UniformBspline flown(6, 0.5, 0.0, executed);
   s.time_s = 4.0;
   s.position_m = flown.evaluate(4.0);
@@ -266,18 +279,8 @@ TEST_P(PlannerTest, PlanFarBeyondTheDynamicLimitsIsRefused) {
     std::unique_ptr<Planner> sut = makePlanner(GetParam());
     EXPECT_TRUE(dynamic_cast<RecedingHorizonPlanner&>(*sut).setLimitTolerance(tolerance).isOk());
     test::AnalyticField field = emptyWorld();
-    std::vector<Vector3> executed;
-    VehicleState s{0.0, Vector3(0, 0, 1), Vector3::Zero()};
     Flown f;
-    for (int n = 0; n < 16; ++n) {
-      s.time_s = 0.5 * n;
-      if (n > 0) {
-        const UniformBspline flown(6, 0.5, 0.0, executed);
-        s.position_m = flown.evaluate(s.time_s);
-        s.velocity_m_s = flown.evaluate(s.time_s, 1);
-      }
-      field.setStampS(s.time_s);
-      const TickReport rep = sut->tick(s, field, fast).value();
+    flyTicks(*sut, field, fast, 16, [&](int, const VehicleState&, const TickReport& rep) {
       if (rep.fallback == FallbackReason::kDynamicLimits) {
         ++f.refused;
         EXPECT_GT(rep.planned_peak_speed_m_s, 1.5 * 2.0);
@@ -285,8 +288,7 @@ TEST_P(PlannerTest, PlanFarBeyondTheDynamicLimitsIsRefused) {
         EXPECT_EQ(rep.fallback, FallbackReason::kNone);
         f.peak_kept_m_s = std::max(f.peak_kept_m_s, rep.planned_peak_speed_m_s);
       }
-      executed.insert(executed.end(), rep.committed_m.begin(), rep.committed_m.end());
-    }
+    });
     return f;
   };
   const Flown unchecked = fly(0.0);
@@ -304,27 +306,17 @@ TEST_P(PlannerTest, PlanFarBeyondTheDynamicLimitsIsRefused) {
 TEST_P(PlannerTest, VehicleInsideTheMarginEscapes) {
   test::AnalyticField wall = test::makeWall(-20.25, 20.0, -30.0, 30.0, 20.0);
   std::unique_ptr<Planner> sut = makePlanner(GetParam());
-  const LineReference ref = lineAlongX();
-  std::vector<Vector3> executed;
-  VehicleState s{0.0, Vector3(0, 0, 1), Vector3::Zero()};
-  ASSERT_LT(wall.distanceAt(s.position_m, nullptr), 0.3);
+  ASSERT_LT(wall.distanceAt(Vector3(0, 0, 1), nullptr), 0.3);
   int clear_ticks = 0;
-  for (int n = 0; n < 8; ++n) {
-    s.time_s = 0.5 * n;
-    if (n > 0) {
-      const UniformBspline flown(6, 0.5, 0.0, executed);
-      s.position_m = flown.evaluate(s.time_s);
-      s.velocity_m_s = flown.evaluate(s.time_s, 1);
-    }
-    wall.setStampS(s.time_s);
-    const TickReport rep = sut->tick(s, wall, ref).value();
+  Vector3 last_position = Vector3::Zero();
+  flyTicks(*sut, wall, lineAlongX(), 8, [&](int n, const VehicleState& s, const TickReport& rep) {
     clear_ticks += rep.fallback == FallbackReason::kNone ? 1 : 0;
     EXPECT_GE(rep.planned_min_clearance_m, 0.25 - 0.03) << "tick " << n;  // never closer than the start
-    executed.insert(executed.end(), rep.committed_m.begin(), rep.committed_m.end());
-  }
+    last_position = s.position_m;
+  });
   EXPECT_GE(clear_ticks, 5);
-  EXPECT_GT(s.position_m.x(), 1.0);  // it left the margin
-  EXPECT_GT(wall.distanceAt(s.position_m, nullptr), 0.35);
+  EXPECT_GT(last_position.x(), 1.0);  // it left the margin
+  EXPECT_GT(wall.distanceAt(last_position, nullptr), 0.35);
 }
 
 // Where a cruise in the open (tickAfterCruise) is at t = 4 s.

@@ -1,8 +1,10 @@
 #include "runtime.h"
 
+#include <chrono>
 #include <csignal>
 #include <cstdlib>
 #include <fstream>
+#include <malloc.h>
 #include <thread>
 #include <unistd.h>
 
@@ -230,6 +232,12 @@ Status Bus::getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out) {
 }
 
 void Bus::publishHealth(Health& health, double uptime_s) {
+  if (uptime_s - last_trim_s_ >= kTrimPeriodS) {
+    last_trim_s_ = uptime_s;
+    const auto t0 = std::chrono::steady_clock::now();
+    trimHeap();
+    trim_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
   pollFaultControl(&health);
   msg::Health h;
   messages::fillHeader(h.mutable_header(), transport::nowNs(), ++health_seq_, "world", process_);
@@ -258,6 +266,7 @@ void Bus::publishHealth(Health& health, double uptime_s) {
   const ResidentMiB rss = residentMiB();
   stats["rss_mb"] = rss.total;
   stats["rss_anon_mb"] = rss.anonymous;
+  stats["trim_ms"] = trim_ms_;
   for (const auto& [key, value] : stats) {
     msg::Health::Stat* entry = h.add_stats();
     entry->set_key(key);
@@ -275,6 +284,8 @@ ResidentMiB residentMiB() {
   return {static_cast<double>(resident_pages) * mib,
           static_cast<double>(resident_pages - shared_pages) * mib};
 }
+
+void trimHeap() { malloc_trim(0); }
 
 std::string topicName(const std::string& topic) {
   const std::size_t slash = topic.rfind('/');

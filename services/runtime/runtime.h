@@ -140,8 +140,11 @@ class Bus {
   // Reads a BulkRef's payload.
   Status getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out);
 
-  // Publishes health and applies fault control (pollFaultControl).
+  // Publishes health and applies fault control (pollFaultControl). Every kTrimPeriodS of uptime it
+  // first returns the heap's free pages to the system (trimHeap), which keeps a long run's resident
+  // size flat (docs/results/reliability.md, "Soak").
   void publishHealth(Health& health, double uptime_s);
+  static constexpr double kTrimPeriodS = 10.0;
 
  private:
   // Moves `bytes` through the topic's ring when shared memory is on (fills *ref, returns true); false
@@ -165,6 +168,8 @@ class Bus {
   std::map<std::string, transport::ShmRingReader> readers_;
   std::optional<transport::Writer> health_writer_;
   std::uint64_t health_seq_ = 0;
+  double last_trim_s_ = 0.0;
+  double trim_ms_ = 0.0;  // the last trim's duration, in health as trim_ms
   std::map<std::string, transport::FaultSpec> faults_;
   // Every reader's injector, to change its spec while it runs.
   std::vector<std::pair<std::string, std::weak_ptr<transport::FaultInjector>>> injectors_;
@@ -230,6 +235,10 @@ struct ResidentMiB {
   double total = 0.0, anonymous = 0.0;
 };
 ResidentMiB residentMiB();
+// Returns the free pages inside every malloc arena to the system (glibc malloc_trim). Freed memory
+// otherwise stays resident: the heap's free chunks are scattered between live ones, and the long-lived
+// allocations of Cyclone DDS and protobuf keep creeping upwards, about 0.2-0.3 KB/s per process.
+void trimHeap();
 
 // Runs body every period until stopRequested().
 void runEvery(std::chrono::milliseconds period, const std::function<void()>& body);

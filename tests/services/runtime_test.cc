@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <thread>
 #include <unistd.h>
@@ -37,6 +38,31 @@ TEST(Runtime, ResidentMemoryCountsWhatTheHeapTouches) {
   EXPECT_GT(after.anonymous - before.anonymous, 60.0);
   EXPECT_GT(after.total - before.total, 60.0);
   EXPECT_EQ(block[4096 * 5], 5);
+}
+
+TEST(Runtime, TrimmingTheHeapReturnsFreedPagesBetweenLiveOnes) {
+#if defined(__SANITIZE_ADDRESS__) || defined(__SANITIZE_THREAD__)
+  GTEST_SKIP() << "the sanitizers replace malloc; malloc_trim has nothing to trim";
+#endif
+  // 32 MiB of 8 KiB blocks (below the mmap threshold, so from the heap), each followed by a small live
+  // block: once the large ones are freed the heap cannot shrink from its top, and its free pages stay
+  // resident until they are trimmed.
+  constexpr int kBlocks = 4096;
+  std::vector<char*> large, pinned;
+  for (int i = 0; i < kBlocks; ++i) {
+    large.push_back(static_cast<char*>(std::malloc(8192)));
+    pinned.push_back(static_cast<char*>(std::malloc(16)));
+    std::memset(large.back(), i & 0x7f, 8192);
+    pinned.back()[0] = static_cast<char>(i);
+  }
+  for (char* p : large) std::free(p);
+  const double before_mib = residentMiB().anonymous;
+  trimHeap();
+  const double after_mib = residentMiB().anonymous;
+  // Each freed 8 KiB chunk holds at least one whole page: at least 16 MiB come back.
+  EXPECT_GT(before_mib - after_mib, 16.0) << before_mib << " -> " << after_mib << " MiB";
+  for (int i = 0; i < kBlocks; ++i) EXPECT_EQ(pinned[i][0], static_cast<char>(i));
+  for (char* p : pinned) std::free(p);
 }
 
 TEST(Runtime, FaultSpecsComeFromYamlThenTheProcessSectionThenTheEnvironment) {

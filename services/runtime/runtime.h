@@ -144,7 +144,7 @@ class Bus {
   // first returns the heap's free pages to the system (trimHeap), which keeps a long run's resident
   // size flat (docs/results/reliability.md, "Soak").
   void publishHealth(Health& health, double uptime_s);
-  static constexpr double kTrimPeriodS = 10.0;
+  static constexpr double kTrimPeriodS = 1.0;
 
  private:
   // Moves `bytes` through the topic's ring when shared memory is on (fills *ref, returns true); false

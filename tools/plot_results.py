@@ -179,7 +179,7 @@ def plot_soak(directory, warmup_s):
             continue
         start = uptime[0][0] - uptime[0][1]  # wall time the process started
         row = [p]
-        for key in ("rss_anon_mb", "rss_mb"):
+        for key in ("rss_anon_mb", "rss_mb", "heap_mb"):
             after = [v for t, v in series.get((p, key), []) if t - start >= warmup_s]
             if len(after) < 2:
                 row += ["-", "-", "-", "-"] + (["no data"] if key == "rss_anon_mb" else [])
@@ -195,10 +195,10 @@ def plot_soak(directory, warmup_s):
         rows.append(tuple(row))
     print("resident memory after %.0f s of warm-up (MiB, from the health messages): private (rss_anon_mb:"
           " heap and stacks), then all (rss_mb: with mapped libraries and shared memory, whose pages come"
-          " and go with the page cache)" % warmup_s)
+          " and go with the page cache), then the heap in use (heap_mb: live bytes)" % warmup_s)
     print("| process | private after warm-up | at the end | change | max - min | | all after warm-up |"
-          " at the end | change | max - min |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          " at the end | change | max - min | heap in use after warm-up | at the end | change | max - min |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print("| %s |" % " | ".join(r))
 

@@ -267,6 +267,7 @@ void Bus::publishHealth(Health& health, double uptime_s) {
   stats["rss_mb"] = rss.total;
   stats["rss_anon_mb"] = rss.anonymous;
   stats["trim_ms"] = trim_ms_;
+  stats["heap_mb"] = heapInUseMiB();
   for (const auto& [key, value] : stats) {
     msg::Health::Stat* entry = h.add_stats();
     entry->set_key(key);
@@ -286,6 +287,11 @@ ResidentMiB residentMiB() {
 }
 
 void trimHeap() { malloc_trim(0); }
+
+double heapInUseMiB() {
+  const struct mallinfo2 m = mallinfo2();
+  return static_cast<double>(m.uordblks + m.hblkhd) / (1024.0 * 1024.0);
+}
 
 std::string topicName(const std::string& topic) {
   const std::size_t slash = topic.rfind('/');

@@ -235,6 +235,9 @@ struct ResidentMiB {
   double total = 0.0, anonymous = 0.0;
 };
 ResidentMiB residentMiB();
+// The bytes malloc has handed out and not had back, in MiB (glibc mallinfo2; published as heap_mb):
+// live heap, whatever its pages, so that a growing heap and a growing resident size can be told apart.
+double heapInUseMiB();
 // Returns the free pages inside every malloc arena to the system (glibc malloc_trim). Freed memory
 // otherwise stays resident: the heap's free chunks are scattered between live ones, and the long-lived
 // allocations of Cyclone DDS and protobuf keep creeping upwards, about 0.2-0.3 KB/s per process.

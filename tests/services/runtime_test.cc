@@ -55,7 +55,9 @@ TEST(Runtime, TrimmingTheHeapReturnsFreedPagesBetweenLiveOnes) {
     std::memset(large.back(), i & 0x7f, 8192);
     pinned.back()[0] = static_cast<char>(i);
   }
+  const double live_mib = heapInUseMiB();
   for (char* p : large) std::free(p);
+  EXPECT_GT(live_mib - heapInUseMiB(), 30.0);  // the heap in use drops at the free, not at the trim
   const double before_mib = residentMiB().anonymous;
   trimHeap();
   const double after_mib = residentMiB().anonymous;

@@ -141,8 +141,8 @@ class Bus {
   Status getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out);
 
   // Publishes health and applies fault control (pollFaultControl). Every kTrimPeriodS of uptime it
-  // first returns the heap's free pages to the system (trimHeap), which keeps a long run's resident
-  // size flat (docs/results/reliability.md, "Soak").
+  // first returns the heap's free pages to the system (trimHeap), so that freed memory does not stay
+  // resident over a long run (docs/results/reliability.md, "Where the memory goes").
   void publishHealth(Health& health, double uptime_s);
   static constexpr double kTrimPeriodS = 1.0;
 
@@ -239,8 +239,7 @@ ResidentMiB residentMiB();
 // live heap, whatever its pages, so that a growing heap and a growing resident size can be told apart.
 double heapInUseMiB();
 // Returns the free pages inside every malloc arena to the system (glibc malloc_trim). Freed memory
-// otherwise stays resident: the heap's free chunks are scattered between live ones, and the long-lived
-// allocations of Cyclone DDS and protobuf keep creeping upwards, about 0.2-0.3 KB/s per process.
+// otherwise stays resident: its chunks lie between live ones, so the heap cannot shrink from its top.
 void trimHeap();
 
 // Runs body every period until stopRequested().

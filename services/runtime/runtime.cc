@@ -232,12 +232,10 @@ Status Bus::getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out) {
 }
 
 void Bus::publishHealth(Health& health, double uptime_s) {
-  if (uptime_s - last_trim_s_ >= kTrimPeriodS) {
-    last_trim_s_ = uptime_s;
-    const auto t0 = std::chrono::steady_clock::now();
-    trimHeap();
-    trim_ms_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  }
+  const auto trim_start = std::chrono::steady_clock::now();
+  trimHeap();
+  const double trim_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - trim_start).count();
   pollFaultControl(&health);
   msg::Health h;
   messages::fillHeader(h.mutable_header(), transport::nowNs(), ++health_seq_, "world", process_);
@@ -266,7 +264,7 @@ void Bus::publishHealth(Health& health, double uptime_s) {
   const ResidentMiB rss = residentMiB();
   stats["rss_mb"] = rss.total;
   stats["rss_anon_mb"] = rss.anonymous;
-  stats["trim_ms"] = trim_ms_;
+  stats["trim_ms"] = trim_ms;
   stats["heap_mb"] = heapInUseMiB();
   for (const auto& [key, value] : stats) {
     msg::Health::Stat* entry = h.add_stats();

@@ -140,11 +140,10 @@ class Bus {
   // Reads a BulkRef's payload.
   Status getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out);
 
-  // Publishes health and applies fault control (pollFaultControl). Every kTrimPeriodS of uptime it
-  // first returns the heap's free pages to the system (trimHeap), so that freed memory does not stay
+  // Publishes health and applies fault control (pollFaultControl). It first returns the heap's free
+  // pages to the system (trimHeap; health comes once a second), so that freed memory does not stay
   // resident over a long run (docs/results/reliability.md, "Where the memory goes").
   void publishHealth(Health& health, double uptime_s);
-  static constexpr double kTrimPeriodS = 1.0;
 
  private:
   // Moves `bytes` through the topic's ring when shared memory is on (fills *ref, returns true); false
@@ -168,8 +167,6 @@ class Bus {
   std::map<std::string, transport::ShmRingReader> readers_;
   std::optional<transport::Writer> health_writer_;
   std::uint64_t health_seq_ = 0;
-  double last_trim_s_ = 0.0;
-  double trim_ms_ = 0.0;  // the last trim's duration, in health as trim_ms
   std::map<std::string, transport::FaultSpec> faults_;
   // Every reader's injector, to change its spec while it runs.
   std::vector<std::pair<std::string, std::weak_ptr<transport::FaultInjector>>> injectors_;

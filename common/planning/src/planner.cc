@@ -156,8 +156,11 @@ std::vector<double> RecedingHorizonPlanner::checkedDistancesM(const std::vector<
 
 double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts,
                                                  const DistanceField& field) const {
+  return judgedClearanceM(checkedDistancesM(pts, field));
+}
+
+double RecedingHorizonPlanner::judgedClearanceM(const std::vector<double>& d) const {
   constexpr double kEscapeToleranceM = 0.02;  // interpolation noise of the field along a plan moving away
-  const std::vector<double> d = checkedDistancesM(pts, field);
   const double least = lowest(d);
   const double m = options_.min_clearance_m;
   if (d.front() < m && least >= d.front() - kEscapeToleranceM && d.back() >= m) return m;  // an escape
@@ -213,7 +216,8 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
     } else {
       std::vector<Vector3> pts = cost_.windowPoints(sol.x.data());
       // 3. The safety checks: clearance, then the dynamic limits.
-      const double clearance = checkedClearanceM(pts, field);
+      const std::vector<double> distances = checkedDistancesM(pts, field);
+      const double clearance = judgedClearanceM(distances);
       double peak_v = 0.0, peak_a = 0.0;
       for (const Vector3& v : checkedSamples(pts, 1)) peak_v = std::max(peak_v, v.norm());
       for (const Vector3& a : checkedSamples(pts, 2)) peak_a = std::max(peak_a, a.norm());
@@ -231,7 +235,7 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
         reason = FallbackReason::kDynamicLimits;
       } else {
         out.collision_ignored = clearance < options_.min_clearance_m;
-        out.planned_min_clearance_m = lowest(checkedDistancesM(pts, field));
+        out.planned_min_clearance_m = lowest(distances);
         window_.controlPoints() = std::move(pts);
         out.cost = sol.cost;
       }

@@ -151,12 +151,13 @@ class RecedingHorizonPlanner : public Planner {
   // Optimises the free points of window_ with cost_ (fixed points, endpoint target and field set).
   virtual SolveOutput solve(const SolveInput& in) = 0;
 
-  // Minimum field distance over the checked span of window points pts.
   // The clearance a plan is judged by (>= min_clearance_m: clear): the lowest distance over the checked
   // span; except that a plan starting closer than min_clearance_m (a disturbance, or an obstacle mapped
   // that close) which never comes closer than where it starts and ends clear is an escape and counts as
   // exactly min_clearance_m; otherwise a vehicle inside the margin could never move again.
   double checkedClearanceM(const std::vector<Vector3>& pts, const DistanceField& field) const;
+  // The same from the distances along the checked span (checkedDistancesM).
+  double judgedClearanceM(const std::vector<double>& distances_m) const;
   // The field's distances along the checked span (what TickReport::planned_min_clearance_m reports).
   std::vector<double> checkedDistancesM(const std::vector<Vector3>& pts, const DistanceField& field) const;
   // Whether braking along the current window (the fallback) keeps min_clearance_m over the checked span.

@@ -18,6 +18,13 @@
         <Peer address="127.0.0.1"/>
       </Peers>
     </Discovery>
+    <Sizing>
+      <!-- Smaller receive buffers than the 1 MiB default: each is allocated whole and touched message
+           by message, so a 1 MiB buffer grows a service's resident memory for minutes. Our DDS messages
+           are small (bulk data is in shared memory); see docs/results/reliability.md. -->
+      <ReceiveBufferSize>128KiB</ReceiveBufferSize>
+      <ReceiveBufferChunkSize>64KiB</ReceiveBufferChunkSize>
+    </Sizing>
     <Internal>
       <SocketReceiveBufferSize min="4MiB"/>
       <Watermarks>

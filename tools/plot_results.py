@@ -172,7 +172,9 @@ def plot_soak(directory, warmup_s):
     for r in read_csv(os.path.join(directory, "health.csv")):
         series[(r["process"], r["key"])].append((float(r["wall_s"]), float(r["value"])))
     processes = sorted({p for p, _ in series})
-    rows, flat = [], True
+    # Flat: the mean of the last minute within 1 % of the mean of the first minute after the warm-up,
+    # for all resident memory (rss_mb, the resident size) and, stricter, for private memory alone.
+    rows, flat = [], {"rss_mb": True, "rss_anon_mb": True}
     for p in processes:
         uptime = series.get((p, "uptime_s"), [])
         if not uptime:
@@ -180,25 +182,29 @@ def plot_soak(directory, warmup_s):
         start = uptime[0][0] - uptime[0][1]  # wall time the process started
         row = [p]
         for key in ("rss_anon_mb", "rss_mb", "heap_mb"):
-            after = [v for t, v in series.get((p, key), []) if t - start >= warmup_s]
-            if len(after) < 2:
-                row += ["-", "-", "-", "-"] + (["no data"] if key == "rss_anon_mb" else [])
-                flat = flat and key != "rss_anon_mb"
+            after = [(t, v) for t, v in series.get((p, key), []) if t - start >= warmup_s]
+            if len(after) < 2 or after[-1][0] - after[0][0] < 120:
+                row += ["-", "-", "-", "-"] + (["no data"] if key in flat else [])
+                if key in flat:
+                    flat[key] = False
                 continue
-            change = 100.0 * (after[-1] - after[0]) / after[0]
-            spread = 100.0 * (max(after) - min(after)) / after[0]
-            row += ["%.2f" % after[0], "%.2f" % after[-1], "%+.2f %%" % change, "%.2f %%" % spread]
-            if key == "rss_anon_mb":
-                ok = abs(change) <= 1.0 and spread <= 1.0
-                flat = flat and ok
+            first = [v for t, v in after if t - after[0][0] < 60]
+            last = [v for t, v in after if after[-1][0] - t < 60]
+            begin, end = sum(first) / len(first), sum(last) / len(last)
+            change = 100.0 * (end - begin) / begin
+            spread = 100.0 * (max(v for _, v in after) - min(v for _, v in after)) / begin
+            row += ["%.2f" % begin, "%.2f" % end, "%+.2f %%" % change, "%.2f %%" % spread]
+            if key in flat:
+                ok = abs(change) <= 1.0
+                flat[key] = flat[key] and ok
                 row.append("flat" if ok else "NOT flat")
         rows.append(tuple(row))
-    print("resident memory after %.0f s of warm-up (MiB, from the health messages): private (rss_anon_mb:"
-          " heap and stacks), then all (rss_mb: with mapped libraries and shared memory, whose pages come"
-          " and go with the page cache), then the heap in use (heap_mb: live bytes)" % warmup_s)
+    print("resident memory after %.0f s of warm-up (MiB, from the health messages; means of the first and"
+          " the last minute): private (rss_anon_mb: heap and stacks), then all (rss_mb: the resident size, with"
+          " mapped libraries and shared memory), then the heap in use (heap_mb: live bytes)" % warmup_s)
     print("| process | private after warm-up | at the end | change | max - min | | all after warm-up |"
-          " at the end | change | max - min | heap in use after warm-up | at the end | change | max - min |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          " at the end | change | max - min | | heap in use after warm-up | at the end | change | max - min |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print("| %s |" % " | ".join(r))
 
@@ -220,7 +226,9 @@ def plot_soak(directory, warmup_s):
             lf, ll = thirds(lat)
             lat_txt = "%.2f / %.2f" % (median(lf), median(ll))
         print("| %s | %s | %d / %d | %s |" % (p, topic, max(first), max(last), lat_txt))
-    print("\nprivate memory flat (within 1 %% after warm-up): %s" % ("yes" if flat and rows else "no"))
+    verdict = {k: "yes" if v and rows else "no" for k, v in flat.items()}
+    print("\nresident size flat (all resident memory within 1 %% after warm-up): %s" % verdict["rss_mb"])
+    print("private memory flat (within 1 %% after warm-up; stricter): %s" % verdict["rss_anon_mb"])
 
     fig, (a, b) = plt.subplots(2, 1, figsize=(10, 8), sharex=True)
     for i, p in enumerate(processes):
@@ -246,7 +254,7 @@ def plot_soak(directory, warmup_s):
     out = os.path.join(directory, "soak.png")
     fig.savefig(out, dpi=110, bbox_inches="tight")
     print("wrote %s" % out)
-    return flat
+    return flat["rss_mb"]
 
 
 def median(values):

@@ -84,6 +84,8 @@ for host in a b; do
       <MaxAutoParticipantIndex>32</MaxAutoParticipantIndex>
       <Peers><Peer address="$ip_a"/><Peer address="$ip_b"/></Peers>
     </Discovery>
+    <!-- Receive buffers as in deploy/cyclonedds-loopback.xml (docs/results/reliability.md, "Soak"). -->
+    <Sizing><ReceiveBufferSize>128KiB</ReceiveBufferSize><ReceiveBufferChunkSize>64KiB</ReceiveBufferChunkSize></Sizing>
     <Internal><SocketReceiveBufferSize min="4MiB"/></Internal>
   </Domain>
 </CycloneDDS>

@@ -162,12 +162,36 @@ Status writeTrials(const std::string& dir, const TrialsConfig& config, const std
   fs::create_directories(fs::path(dir) / "forests", ec);
   if (ec) return Status::invalid("trials: cannot create " + dir + ": " + ec.message());
 
+  // The forests, and per line whether any vehicle could fly it within the planner's band of heights
+  // (sim::hasPassage: `no` is certain), which tells impossible lines from planner failures.
+  std::map<int, sim::Forest> forests;
+  for (const TrialRun& r : runs) {
+    if (forests.count(r.forest)) continue;
+    sim::ForestParams fp = config.flight.forest;
+    fp.density_per_m2 = config.density_per_m2;
+    fp.seed = r.forest_seed;
+    Result<sim::Forest> forest = sim::Forest::generate(fp);
+    if (!forest) return forest.status();
+    forests.emplace(r.forest, std::move(forest).value());
+  }
+  std::map<std::pair<int, int>, bool> passage;
+  for (const TrialRun& r : runs) {
+    if (passage.count({r.forest, r.trial})) continue;
+    sim::PassageParams pp;
+    pp.radius_m = config.flight.monitor.robot_radius_m;
+    pp.z_lo_m = pp.radius_m;
+    pp.z_hi_m = r.result.mission.start_m.z() + 0.6;
+    Result<bool> p = sim::hasPassage(forests.at(r.forest), r.result.mission, pp);
+    if (!p) return p.status();
+    passage[{r.forest, r.trial}] = p.value();
+  }
+
   std::ofstream csv(fs::path(dir) / "runs.csv");
   std::ofstream paths(fs::path(dir) / "paths.csv");
   if (!csv || !paths) return Status::invalid("trials: cannot write into " + dir);
   csv << "run,map,velocity_m_s,forest,trial,forest_seed,mission_seed,outcome,success,time_s,path_length_m,"
          "squared_jerk_m2_s5,min_clearance_m,min_tree_clearance_m,ticks,fallback_ticks,resets,scroll_ms,"
-         "occupancy_ms,edt_ms,plan_ms,start_x_m,start_y_m,goal_x_m,goal_y_m\n";
+         "occupancy_ms,edt_ms,plan_ms,start_x_m,start_y_m,goal_x_m,goal_y_m,passage\n";
   paths << "run,time_s,x_m,y_m,z_m\n";
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const TrialRun& r = runs[i];
@@ -176,13 +200,14 @@ Status writeTrials(const std::string& dir, const TrialsConfig& config, const std
     std::snprintf(
         line, sizeof line,
         "%zu,%s,%g,%d,%d,%llu,%llu,%s,%d,%.3f,%.3f,%.4f,%.4f,%.4f,%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,"
-        "%.3f,%.3f\n",
+        "%.3f,%.3f,%d\n",
         i, r.map.c_str(), r.velocity_m_s, r.forest, r.trial, static_cast<unsigned long long>(r.forest_seed),
         static_cast<unsigned long long>(r.mission_seed), std::string(sim::toString(f.run.outcome)).c_str(),
         f.success() ? 1 : 0, f.run.outcome_time_s, f.run.path_length_m, f.squared_jerk_m2_s5,
         f.run.min_clearance_m, f.run.min_tree_clearance_m, f.ticks, f.fallback_ticks, f.resets,
         f.times.scroll_ms, f.times.occupancy_ms, f.times.edt_ms, f.times.plan_ms, f.mission.start_m.x(),
-        f.mission.start_m.y(), f.mission.goal_m.x(), f.mission.goal_m.y());
+        f.mission.start_m.y(), f.mission.goal_m.x(), f.mission.goal_m.y(),
+        passage.at({r.forest, r.trial}) ? 1 : 0);
     csv << line;
     const double frame_period_s = 1.0 / config.flight.camera_rate_hz;
     const std::size_t every =
@@ -194,16 +219,9 @@ Status writeTrials(const std::string& dir, const TrialsConfig& config, const std
     }
   }
 
-  for (int f = 0; f < config.forests; ++f) {
-    const auto it = std::find_if(runs.begin(), runs.end(), [&](const TrialRun& r) { return r.forest == f; });
-    if (it == runs.end()) continue;
-    sim::ForestParams fp = config.flight.forest;
-    fp.density_per_m2 = config.density_per_m2;
-    fp.seed = it->forest_seed;
-    Result<sim::Forest> forest = sim::Forest::generate(fp);
-    if (!forest) return forest.status();
+  for (const auto& [f, forest] : forests) {
     std::ofstream trees(fs::path(dir) / "forests" / ("forest_" + std::to_string(f) + ".csv"));
-    writeTreesCsv(trees, forest.value());
+    writeTreesCsv(trees, forest);
   }
 
   std::ofstream json(fs::path(dir) / "summary.json");

@@ -309,7 +309,15 @@ TEST(Trials, DeterministicWhateverTheJobsAndWrittenOut) {
   }
   std::ifstream csv(dir + "/runs.csv");
   int lines = 0;
-  for (std::string line; std::getline(csv, line);) ++lines;
+  for (std::string line; std::getline(csv, line);) {
+    // The last column says whether the line has a passage (0 or 1).
+    const std::string last = line.substr(line.rfind(',') + 1);
+    if (lines++ == 0) {
+      EXPECT_EQ(last, "passage");
+    } else {
+      EXPECT_TRUE(last == "0" || last == "1") << line;
+    }
+  }
   EXPECT_EQ(lines, 5);  // header + 4 runs
   EXPECT_TRUE(std::filesystem::exists(dir + "/forests/forest_1.csv"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/paths.csv"));

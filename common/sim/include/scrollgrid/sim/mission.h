@@ -37,4 +37,20 @@ struct Mission {
 // The mission of `params` for `forest`; an error when no line within the square gives both ends clearance.
 Result<Mission> makeMission(const Forest& forest, const MissionParams& params);
 
+// Whether any vehicle could fly a mission inside a height band: a breadth-first search on a lattice
+// of cell_m over the box spanned by start and goal, grown by lateral_margin_m, through the nodes whose
+// clearance from every tree is at least radius_m - cell_m * sqrt(3) / 2 and whose height lies in
+// [z_lo_m, z_hi_m] (26-connected). A path that keeps radius_m from the trees passes within
+// cell_m * sqrt(3) / 2 of such nodes, so `false` is conclusive: no path within the band and box keeps
+// radius_m; `true` may still hide a gap narrower than the vehicle, down to 2 (radius_m - cell_m sqrt(3) / 2).
+struct PassageParams {
+  double radius_m = 0.35;  // the vehicle's collision radius (RunMonitorParams::robot_radius_m)
+  double z_lo_m = 0.35;    // the ground is an obstacle too
+  double z_hi_m = 1.6;     // the planner's corridor search: the altitude +- 0.6 m
+  double lateral_margin_m = 10.0;
+  double cell_m = 0.1;
+  Status validate() const;
+};
+Result<bool> hasPassage(const Forest& forest, const Mission& mission, const PassageParams& params);
+
 }  // namespace scrollgrid::sim

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "scrollgrid/occupancy/grid_specs.h"
+#include "scrollgrid/planning/corridor_search.h"
 
 namespace scrollgrid::flight {
 namespace {
@@ -180,7 +181,7 @@ Status writeTrials(const std::string& dir, const TrialsConfig& config, const std
     sim::PassageParams pp;
     pp.radius_m = config.flight.monitor.robot_radius_m;
     pp.z_lo_m = pp.radius_m;
-    pp.z_hi_m = r.result.mission.start_m.z() + 0.6;
+    pp.z_hi_m = r.result.mission.start_m.z() + planning::SearchOptions{}.vertical_margin_m;
     Result<bool> p = sim::hasPassage(forests.at(r.forest), r.result.mission, pp);
     if (!p) return p.status();
     passage[{r.forest, r.trial}] = p.value();

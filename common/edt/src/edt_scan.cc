@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include "scrollgrid/edt/multires_edt.h"
@@ -27,6 +28,11 @@ Index3 axisVector(int a, int va, int b, int vb, int c, int vc) {
   v[c] = vc;
   return v;
 }
+
+// Two lanes of a pack (processInterval) as floats and as doubles: native vectors on x86-64 and
+// AArch64.
+using Lanes2f = float __attribute__((vector_size(8)));
+using Lanes2d = double __attribute__((vector_size(16)));
 
 struct Entry {
   long long key;  // cell centre in half-finest-cell units: (2v + 1) * 2^j
@@ -143,6 +149,7 @@ int MultiresEdt::collectLines(int pass, int gb, int gc) {
   };
   // Depth-first over the cross-section quadtree below the coarsest cell; children in Morton order.
   // lines_ is sized for the largest group; a line copies its ancestors' cross parts from its parent.
+  bool packing = false;
   auto visit = [&](auto&& self, int parent, int j, int vb, int vc) -> void {
     const int me = count++;
     Line& line = lines_[me];
@@ -164,16 +171,41 @@ int MultiresEdt::collectLines(int pass, int gb, int gc) {
     line.level = j;
     line.own = !covered;
     line.leaf = true;
-    if (j == 0) return;
-    for (int q = 0; q < 4; ++q) {
-      const int cb = 2 * vb + (q & 1), cc = 2 * vc + (q >> 1);
-      if (inside(j - 1, cb, cc)) {
-        lines_[me].leaf = false;
-        self(self, me, j - 1, cb, cc);
+    in_pack_[me] = 0;
+    if (j > 0) {
+      for (int q = 0; q < 4; ++q) {
+        const int cb = 2 * vb + (q & 1), cc = 2 * vc + (q >> 1);
+        if (inside(j - 1, cb, cc)) {
+          lines_[me].leaf = false;
+          self(self, me, j - 1, cb, cc);
+        }
       }
     }
+    if (packing && j < top && line.leaf && line.own) {
+      const int s = top - j;
+      pack_cell_[pack_cell_base_[j] + ((vb - (gb << s)) << s) + (vc - (gc << s))] = me;
+    }
   };
+  packs_.clear();
+  // Packs (envelope passes only): in a group, level j has 2^(top - j) cells along c, so that cells
+  // W m .. W m + W - 1 (W = 4, or 2 when there are only two) hold consecutive wrapped slots (d_c is a
+  // power of two), adjacent in memory as c (z) is the fastest axis.
+  packing = pass != 0 && top > 0;
+  if (packing) std::fill(pack_cell_.begin(), pack_cell_.end(), -1);
   visit(visit, 0, top, gb, gc);
+  if (!packing) return count;
+  for (int j = 0; j < top; ++j) {
+    const int s = top - j, side = 1 << s, width = side >= 4 ? 4 : 2;
+    for (int lb = 0; lb < side; ++lb) {
+      for (int lc = 0; lc < side; lc += width) {
+        const int* l = pack_cell_.data() + pack_cell_base_[j] + (lb << s) + lc;
+        if (std::find(l, l + width, -1) != l + width) continue;
+        Pack pack{j, width, {l[0], l[1], width == 4 ? l[2] : -1, width == 4 ? l[3] : -1}};
+        packs_.push_back(pack);
+        for (int k = 0; k < width; ++k) in_pack_[l[k]] = 1;
+      }
+    }
+  }
   return count;
 }
 
@@ -605,6 +637,81 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     });
   };
 
+  // The packs (collectLines): W leaf lines of one level whose cells are adjacent in memory, scanned
+  // together. Each output is the minimum over the vertices within T of dx^2 + f, the arithmetic of the
+  // envelope below (the same values); an input of T^2 adds nothing, as the envelope skips it.
+  const bool use_packs = pass != 0 && !local;
+  auto scanPack = [&]<int W>(const Pack& pack) {
+    constexpr int kPairs = W / 2;
+    const LineTemplate& t = templates_[pass][pack.level];
+    const Range& r = rangesFor(pack.level)[0];
+    if (r.out_lo >= r.out_hi) return;
+    const Line* lane[W];
+    for (int l = 0; l < W; ++l) lane[l] = &lines_[pack.lines[l]];
+    stats_.lines += W;
+    stats_.vertices += W * (r.in_hi - r.in_lo);
+    stats_.pass_vertices[pass] += W * (r.in_hi - r.in_lo);
+    const double* pos_m = t.pos_m.data();
+    double* lanes_f = pack_f_.data() - W * static_cast<std::ptrdiff_t>(r.in_lo);  // indexed by vertex
+    forRuns(t, r.in_lo, r.in_hi, [&](int j, int b, int e) {
+      const std::uint32_t* am = inA(t);
+      if (j == pack.level) {  // the lanes' own cells, adjacent
+        const float* src = in + inCross(*lane[0], j);
+        for (int i = b; i < e; ++i) {
+          for (int p = 0; p < kPairs; ++p) {
+            Lanes2f v;
+            std::memcpy(&v, src + am[i] + 2 * p, sizeof v);
+            const Lanes2d w = __builtin_convertvector(v, Lanes2d);
+            std::memcpy(lanes_f + W * i + 2 * p, &w, sizeof w);
+          }
+        }
+        return;
+      }
+      for (int l = 0; l < W; ++l) {
+        const float* src = in + inCross(*lane[l], j);
+        for (int i = b; i < e; ++i) lanes_f[W * i + l] = src[am[i]];
+      }
+    });
+    forRuns(t, r.out_lo, r.out_hi, [&](int j, int b, int e) {
+      float* dst = out + outCross(*lane[0], j);
+      const std::uint32_t* am = outA(t);
+      for (int i = b; i < e; ++i) {
+        const int lo = std::max(t.reach_lo[i], r.in_lo), hi = std::min(t.reach_hi[i], r.in_hi);
+        const double x = pos_m[i];
+        Lanes2d m[kPairs];
+        for (int p = 0; p < kPairs; ++p) m[p] = Lanes2d{t2, t2};
+        for (int k = lo; k < hi; ++k) {
+          const double dx = x - pos_m[k];
+          const Lanes2d dx2 = {dx * dx, dx * dx};
+          for (int p = 0; p < kPairs; ++p) {
+            Lanes2d fk;
+            std::memcpy(&fk, lanes_f + W * k + 2 * p, sizeof fk);
+            const Lanes2d v = dx2 + fk;
+            m[p] = v < m[p] ? v : m[p];
+          }
+        }
+        for (int l = 0; l < W; ++l) {
+          const float val = std::min(t2, static_cast<float>(m[l / 2][l % 2]));
+          if (j == pack.level) {
+            store(dst + am[i] + l, val, t.a_coarse[i]);
+          } else {
+            float& sl = slab_[lane[l]->cross_slab[j] + t.a_grid[i]];
+            if (val < sl) sl = val;
+          }
+        }
+      }
+    });
+  };
+  if (use_packs) {
+    for (const Pack& pack : packs_) {
+      if (pack.width == 4) {
+        scanPack.template operator()<4>(pack);
+      } else {
+        scanPack.template operator()<2>(pack);
+      }
+    }
+  }
+
   double* pos = env_pos_.data();
   double* f = env_f_.data();
   double* z = env_z_.data();
@@ -612,6 +719,7 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   double* ef = env_ef_.data();
   double* eg = env_eg_.data();
   for (int li = 0; li < num_lines; ++li) {
+    if (use_packs && in_pack_[li]) continue;
     const Line& line = lines_[li];
     const LineTemplate& t = templates_[pass][line.level];
     const auto& rs = rangesFor(line.level);

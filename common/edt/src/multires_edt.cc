@@ -122,6 +122,14 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
   }
   local_.assign(max_local, trunc_sq_m2_);
   lines_.resize(max_lines);
+  in_pack_.assign(max_lines, 0);
+  packs_.reserve(max_lines / 2);
+  std::size_t pack_cells = 0;
+  for (int j = 0; j < top; ++j) {
+    pack_cell_base_[j] = static_cast<int>(pack_cells);
+    pack_cells += std::size_t{1} << (2 * (top - j));
+  }
+  pack_cell_.assign(pack_cells, -1);
   const std::size_t max_vertices =
       static_cast<std::size_t>(g.numLevels()) * static_cast<std::size_t>(max_d) + 2;
   env_pos_.resize(max_vertices);
@@ -131,6 +139,7 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
   env_ef_.resize(max_vertices);
   env_eg_.resize(max_vertices);
   l1_fw_.resize(max_vertices);
+  pack_f_.resize(4 * max_vertices);
   changed_a_.assign(static_cast<std::size_t>(max_d), 0);
   finite_a_.assign(static_cast<std::size_t>(max_d), 0);
   marks_.assign(static_cast<std::size_t>(max_d), 0);
@@ -369,6 +378,8 @@ std::size_t MultiresEdt::allocatedBytes() const {
   n += (env_pos_.capacity() + env_f_.capacity() + env_z_.capacity() + l1_fw_.capacity()) * sizeof(double);
   n += (env_ep_.capacity() + env_ef_.capacity() + env_eg_.capacity()) * sizeof(double) +
        lines_.capacity() * sizeof(Line) + changed_a_.capacity() + marks_.capacity();
+  n += packs_.capacity() * sizeof(Pack) + in_pack_.capacity() + pack_cell_.capacity() * sizeof(int) +
+       pack_f_.capacity() * sizeof(double);
   for (const auto& ind : indicator_) n += ind.capacity() * sizeof(std::uint64_t);
   for (const auto& col : columns_) n += col.capacity();
   for (int pass = 0; pass < 2; ++pass)

@@ -219,7 +219,22 @@ class MultiresEdt {
   std::vector<double> env_ep_;
   std::vector<double> env_ef_;
   std::vector<double> env_eg_;
-  std::vector<double> l1_fw_;            // L1 scratch
+  std::vector<double> l1_fw_;  // L1 scratch
+  // Packs of the current group (envelope passes): W = 4 (or 2) leaf lines of one level at the same
+  // cross b and at cross c (z) W m .. W m + W - 1, whose cells are adjacent in memory, so that
+  // processInterval scans them together, one vertex of all W at a time (collectLines). in_pack_ per
+  // line: 1 in a pack. pack_cell_: collectLines' scratch, per level below the coarsest (from
+  // pack_cell_base_), the line of each cross cell of the group. pack_f_: the lanes' inputs per vertex.
+  struct Pack {
+    int level;
+    int width;
+    std::array<int, 4> lines;
+  };
+  std::vector<Pack> packs_;
+  std::vector<std::uint8_t> in_pack_;
+  std::vector<int> pack_cell_;
+  std::array<int, grid::kMaxLevels> pack_cell_base_{};
+  std::vector<double> pack_f_;
   std::vector<std::uint8_t> changed_a_;  // coarse scan-axis cells that changed in the current group
   std::vector<std::uint8_t> marks_;      // dilated indicator column of the current group
   // Coarsest-level indicators (one bit per coarsest cell): which outputs of each pass to recompute,

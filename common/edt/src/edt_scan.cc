@@ -2,6 +2,7 @@
 // cell, the L1 z kernel, the lower-envelope kernel, and the indicator-driven incremental passes.
 
 #include <algorithm>
+#include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -316,45 +317,14 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
       const int dil = dilation_cells_[a];
       std::uint64_t* bits = indicator_[pass].data() +
                             (static_cast<std::size_t>(gb & (d[b] - 1)) * d[c] + (gc & (d[c] - 1))) * words;
-      int prev_mark = -1000000000;
-      for (int i = 0; i < d[a]; ++i) {
-        const int ia = (o[a] + i) & (d[a] - 1);
-        const bool m = (bits[ia >> 6] >> (ia & 63)) & 1;
-        if (m) {
-          for (int k = std::max(0, std::max(prev_mark + dil + 1, i - dil)); k < i; ++k) marks_[k] = 1;
-          prev_mark = i;
-        }
-        marks_[i] = m ? 2 : (i - prev_mark <= dil ? 1 : 0);
-      }
-      std::fill(bits, bits + words, 0);
       // The group's lines, collected when an interval needs them (an x-pass fill does not).
       int n = -1;
       auto groupLines = [&] {
         if (n < 0) n = collectLines(pass, gb, gc);
         return n;
       };
-      if (sparse_batch_run_) {
-        // One interval from the first to the last marked cell, so that in-place outputs are never
-        // read again as inputs of a later interval of the same group.
-        // Unmarked cells have T^2 inputs (no obstacle for the z pass): only the marked ones are read.
-        int first = 0, last = d[a] - 1;
-        while (!marks_[first]) ++first;
-        while (!marks_[last]) --last;
-        int first_mark = first, last_mark = last;
-        while (marks_[first_mark] != 2) ++first_mark;
-        while (marks_[last_mark] != 2) --last_mark;
-        const std::array<int, 2> inputs = {o[a] + first_mark, o[a] + last_mark};
-        processInterval(pass, groupLines(), gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out,
-                        compare, local, false);
-        continue;
-      }
-      for (int i = 0; i < d[a];) {
-        if (!marks_[i]) {
-          ++i;
-          continue;
-        }
-        int e = i;
-        while (e + 1 < d[a] && marks_[e + 1]) ++e;
+      // A run [i, e] of marked (2) and dilated (1) cells.
+      auto scanRun = [&](int i, int e) {
         // An envelope pass whose inputs within T are T^2, before and after this update, keeps T^2
         // outputs: only the marked cells are written (those whose slot or line changed), without a
         // scan. Near the outer window's faces the cells within T beyond a face are read through the
@@ -389,8 +359,73 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
                             compare, local, true);
           }
         }
-        i = e + 1;
+      };
+      int first = 0, last = d[a] - 1, first_mark, last_mark;
+      if (words == 1) {
+        // Along the window (bit i: window cell i) by rotation, dilated by shifts.
+        const int shift = o[a] & (d[a] - 1);
+        const std::uint64_t all = d[a] == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << d[a]) - 1;
+        const std::uint64_t raw = bits[0];
+        bits[0] = 0;
+        const std::uint64_t marked = shift == 0 ? raw : ((raw >> shift) | (raw << (d[a] - shift))) & all;
+        std::uint64_t runs = marked;
+        for (int k = 1; k <= dil; ++k) runs |= (marked << k) | (marked >> k);
+        runs &= all;
+        for (std::uint64_t r = runs; r != 0; r &= r - 1) {
+          const int i = std::countr_zero(r);
+          marks_[i] = (marked >> i) & 1 ? 2 : 1;
+        }
+        if (!sparse_batch_run_) {
+          while (runs != 0) {
+            const int i = std::countr_zero(runs);
+            const int len = std::countr_one(runs >> i);
+            scanRun(i, i + len - 1);
+            runs = len + i == 64 ? 0 : runs & ~(((std::uint64_t{1} << len) - 1) << i);
+          }
+          continue;
+        }
+        first = std::countr_zero(runs);
+        last = 63 - std::countl_zero(runs);
+        first_mark = std::countr_zero(marked);
+        last_mark = 63 - std::countl_zero(marked);
+      } else {
+        int prev_mark = -1000000000;
+        for (int i = 0; i < d[a]; ++i) {
+          const int ia = (o[a] + i) & (d[a] - 1);
+          const bool m = (bits[ia >> 6] >> (ia & 63)) & 1;
+          if (m) {
+            for (int k = std::max(0, std::max(prev_mark + dil + 1, i - dil)); k < i; ++k) marks_[k] = 1;
+            prev_mark = i;
+          }
+          marks_[i] = m ? 2 : (i - prev_mark <= dil ? 1 : 0);
+        }
+        std::fill(bits, bits + words, 0);
+        if (!sparse_batch_run_) {
+          for (int i = 0; i < d[a];) {
+            if (!marks_[i]) {
+              ++i;
+              continue;
+            }
+            int e = i;
+            while (e + 1 < d[a] && marks_[e + 1]) ++e;
+            scanRun(i, e);
+            i = e + 1;
+          }
+          continue;
+        }
+        while (!marks_[first]) ++first;
+        while (!marks_[last]) --last;
+        first_mark = first;
+        last_mark = last;
+        while (marks_[first_mark] != 2) ++first_mark;
+        while (marks_[last_mark] != 2) --last_mark;
       }
+      // A sparse batch: one interval from the first to the last marked cell, so that in-place outputs
+      // are never read again as inputs of a later interval of the same group. Unmarked cells have T^2
+      // inputs (no obstacle for the z pass): only the marked ones are read.
+      const std::array<int, 2> inputs = {o[a] + first_mark, o[a] + last_mark};
+      processInterval(pass, groupLines(), gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out,
+                      compare, local, false);
     }
     if (local) copyRow(pass, gb, local_.data(), out, false);
   }
@@ -690,15 +725,37 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
             m[p] = v < m[p] ? v : m[p];
           }
         }
-        for (int l = 0; l < W; ++l) {
-          const float val = std::min(t2, static_cast<float>(m[l / 2][l % 2]));
-          if (j == pack.level) {
-            store(dst + am[i] + l, val, t.a_coarse[i]);
-          } else {
+        // m <= T^2, which a float holds exactly, so the rounded values are at most T^2 too.
+        Lanes2f val[kPairs];
+        for (int p = 0; p < kPairs; ++p) val[p] = __builtin_convertvector(m[p], Lanes2f);
+        if (j != pack.level) {
+          for (int l = 0; l < W; ++l) {
             float& sl = slab_[lane[l]->cross_slab[j] + t.a_grid[i]];
-            if (val < sl) sl = val;
+            sl = std::min(sl, val[l / 2][l % 2]);
           }
+          continue;
         }
+        float* cell = dst + am[i];
+        if (sparse_batch) {
+          for (int l = 0; l < W; ++l) store(cell + l, val[l / 2][l % 2], t.a_coarse[i]);
+          continue;
+        }
+        // store() for the W adjacent cells at once.
+        bool changed = false, finite = false;
+        for (int p = 0; p < kPairs; ++p) {
+          Lanes2f old;
+          std::memcpy(&old, cell + 2 * p, sizeof old);
+          const auto ne = old != val[p];
+          const auto fin = val[p] < t2;
+          changed = changed || ne[0] || ne[1];
+          finite = finite || fin[0] || fin[1];
+          std::memcpy(cell + 2 * p, &val[p], sizeof val[p]);
+        }
+        if (compare && changed) {
+          changed_a_[t.a_coarse[i] - oa] = 1;
+          any_changed = true;
+        }
+        if (track_finite && finite) finite_a_[t.a_coarse[i] - oa] = 1;
       }
     });
   };

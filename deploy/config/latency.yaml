@@ -17,6 +17,7 @@ edt:
   map: multires64x32L3@0.15
   rate_hz: 40.0        # at most; in practice every delta (20 Hz)
   truncation_m: 1.0
+  threads: 1           # threads sharing each EDT pass (2 gained nothing here: five processes share two cores)
 planner:
   planner: guided      # the planner a user would pick (ewok: the thesis baseline)
   map: multires64x32L3@0.15

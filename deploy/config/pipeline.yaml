@@ -16,6 +16,7 @@ edt:
   map: multires64x32L3@0.15
   rate_hz: 10.0        # the EDT's own rate; deltas in between are coalesced
   truncation_m: 1.0
+  threads: 1           # threads sharing each EDT pass (2 gained nothing here: five processes share two cores)
 planner:
   planner: guided      # guided (search-initialised) | ewok (the thesis baseline)
   map: multires64x32L3@0.15

@@ -9,6 +9,7 @@ Status EdtNodeConfig::validate() const {
   if (Result<occupancy::GridSpec> s = occupancy::parseGridSpec(map); !s) return s.status();
   if (!(truncation_m > 0.0) || truncation_m > 100.0)
     return Status::invalid("edt: truncation must be in (0, 100] m");
+  if (threads < 1 || threads > 64) return Status::invalid("edt: threads must be 1 to 64");
   if (max_buffered_deltas > 100000) return Status::invalid("edt: max_buffered_deltas must be at most 100000");
   if (full_every < 0 || full_every > 100000)
     return Status::invalid("edt: full_every must be in [0, 100000] (0: only on request)");
@@ -22,6 +23,7 @@ Result<EdtNode> EdtNode::create(const EdtNodeConfig& config) {
   if (!mirror) return mirror.status();
   edt::EdtOptions opt;
   opt.truncation_m = config.truncation_m;
+  opt.threads = config.threads;
   Result<edt::MultiresEdt> e = edt::MultiresEdt::create(spec.options.grid, opt);
   if (!e) return e.status();
   return EdtNode(config, std::move(mirror).value(), std::move(e).value());

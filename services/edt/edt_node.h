@@ -20,6 +20,7 @@ namespace scrollgrid::services {
 struct EdtNodeConfig {
   std::string map = "multires64x32L3@0.15";
   double truncation_m = 1.0;
+  int threads = 1;                        // threads sharing each EDT pass (edt::EdtOptions::threads)
   std::size_t max_buffered_deltas = 400;  // while waiting for a keyframe (20 s at 20 Hz)
   // Updates carry only the distances of the changed blocks (a patch); all distances after a full
   // recompute and when a consumer asks (requestFullField: it joined or missed an update); with

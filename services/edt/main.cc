@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   double rate_hz = 10.0;
   app.add_option("--map", config.map, "Map spec (key[@cell_m])");
   app.add_option("--rate", rate_hz, "EDT runs per second")->check(CLI::Range(0.1, 100.0));
+  app.add_option("--threads", config.threads, "Threads sharing each EDT pass")->check(CLI::Range(1, 64));
   CLI11_PARSE(app, argc, argv);
   Result<ConfigSection> cfg = ConfigSection::load(app, "edt", common);
   if (!cfg) return spdlog::error("{}", cfg.status().message()), 2;
@@ -27,6 +28,7 @@ int main(int argc, char** argv) {
       .read("map", &config.map, "--map")
       .read("rate_hz", &rate_hz, "--rate")
       .read("truncation_m", &config.truncation_m)
+      .read("threads", &config.threads, "--threads")
       .read("full_every", &config.full_every);
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   Result<EdtNode> node = EdtNode::create(config);
@@ -42,8 +44,8 @@ int main(int argc, char** argv) {
       transport::Writer::create(b.participant(), topics::kKeyframeRequest, transport::Qos::kReliable).value();
   auto field_requests = b.reader(topics::kFieldRequest, transport::Qos::kReliable);
   installSignalHandlers();
-  spdlog::info("edt up: map {}, {} Hz, T = {} m, domain {}", config.map, rate_hz, config.truncation_m,
-               common.domain);
+  spdlog::info("edt up: map {}, {} Hz, T = {} m, {} thread(s), domain {}", config.map, rate_hz,
+               config.truncation_m, config.threads, common.domain);
 
   Health health;
   std::uint64_t delta_msg_seq = 0, keyframe_msg_seq = 0, request_seq = 0, field_request_seq = 0;

@@ -1,6 +1,7 @@
 // BM_EdtBatch/<grid>, BM_EdtIncremental/<grid> and BM_EdtQuery/<grid> on the four thesis grids (finest
 // 0.15 m), with the occupancy of the synthetic forest flight (3 m/s, 20 Hz, ranges up to 20 m).
-// Incremental: one camera frame of changes (its scroll and flipped cells) per iteration.
+// Incremental: one camera frame of changes (its scroll and flipped cells) per iteration; on one thread,
+// and (BM_EdtIncrementalThreads/<grid>/2) with two threads sharing each pass.
 // Query: the planner's pattern, 13 control points x 10 samples per segment, distance and gradient.
 
 #include <algorithm>
@@ -25,10 +26,12 @@ using test::kWarmupFrames;
 
 // The uniform grids run the baseline of REFERENCE.md (plain Felzenszwalb-Huttenlocher over every line,
 // sparse = false); BM_EdtBatchSparse/<uniform> shows them with our truncation skipping too.
-edt::MultiresEdt makeEdt(const occupancy::OccupancyGrid& g, bool incremental, bool sparse = true) {
+edt::MultiresEdt makeEdt(const occupancy::OccupancyGrid& g, bool incremental, bool sparse = true,
+                         int threads = 1) {
   edt::EdtOptions opt;
   opt.incremental = incremental;
   opt.sparse_batch = sparse;
+  opt.threads = threads;
   return edt::MultiresEdt::create(g.geometry().config(), opt).value();
 }
 
@@ -51,10 +54,10 @@ void BM_EdtBatch(benchmark::State& state, const std::string& key, bool sparse) {
   }
 }
 
-void BM_EdtIncremental(benchmark::State& state, const std::string& key) {
+void BM_EdtIncremental(benchmark::State& state, const std::string& key, int threads) {
   const auto& frames = test::forestFlightFrames();
   occupancy::OccupancyGrid g = test::warmedForestGrid(key);
-  edt::MultiresEdt sut = makeEdt(g, true);
+  edt::MultiresEdt sut = makeEdt(g, true, true, threads);
   (void)sut.computeBatch(g);
   int k = kWarmupFrames;
   long long vertices = 0, flips = 0, lines = 0;
@@ -140,9 +143,15 @@ const int kRegistered = [] {
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime();
     }
-    benchmark::RegisterBenchmark(("BM_EdtIncremental/" + s.key).c_str(), BM_EdtIncremental, s.key)
+    benchmark::RegisterBenchmark(("BM_EdtIncremental/" + s.key).c_str(), BM_EdtIncremental, s.key, 1)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
+    if (!uniform) {  // the edt service's setting (deploy/config): two threads share each pass
+      benchmark::RegisterBenchmark(("BM_EdtIncrementalThreads/" + s.key + "/2").c_str(), BM_EdtIncremental,
+                                   s.key, 2)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
     benchmark::RegisterBenchmark(("BM_EdtQuery/" + s.key).c_str(), BM_EdtQuery, s.key)
         ->Unit(benchmark::kMicrosecond)
         ->UseRealTime();

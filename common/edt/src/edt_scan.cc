@@ -2,11 +2,13 @@
 // cell, the L1 z kernel, the lower-envelope kernel, and the indicator-driven incremental passes.
 
 #include <algorithm>
+#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 #include "scrollgrid/edt/multires_edt.h"
 #include "scrollgrid/grid/box.h"
@@ -138,7 +140,7 @@ void MultiresEdt::buildTemplates() {
   }
 }
 
-int MultiresEdt::collectLines(int pass, int gb, int gc) {
+int MultiresEdt::collectLines(Worker& wk, int pass, int gb, int gc) {
   const grid::Geometry& g = geometry_;
   const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
   const Index3& d = g.dims();
@@ -149,11 +151,11 @@ int MultiresEdt::collectLines(int pass, int gb, int gc) {
     return vb - o[b] >= 0 && vb - o[b] < d[b] && vc - o[c] >= 0 && vc - o[c] < d[c];
   };
   // Depth-first over the cross-section quadtree below the coarsest cell; children in Morton order.
-  // lines_ is sized for the largest group; a line copies its ancestors' cross parts from its parent.
+  // wk.lines is sized for the largest group; a line copies its ancestors' cross parts from its parent.
   bool packing = false;
   auto visit = [&](auto&& self, int parent, int j, int vb, int vc) -> void {
     const int me = count++;
-    Line& line = lines_[me];
+    Line& line = wk.lines[me];
     const int b_first = std::max(gb * (1 << (top - j)), g.offset(j)[b]);
     line.cross_mem[j] = static_cast<std::uint32_t>(g.wrapIndex(axisVector(a, 0, b, vb, c, vc)));
     line.cross_pad[j] = static_cast<std::uint32_t>(padded(line.cross_mem[j]));
@@ -161,7 +163,7 @@ int MultiresEdt::collectLines(int pass, int gb, int gc) {
     line.cross_local[j] = local_offset_[pass][j] +
                           static_cast<std::uint32_t>(((vb - b_first) * d[c] + (vc - g.offset(j)[c])) * d[a]);
     for (int i = j + 1; i <= top; ++i) {
-      const Line& up = lines_[parent];
+      const Line& up = wk.lines[parent];
       line.cross_mem[i] = up.cross_mem[i];
       line.cross_pad[i] = up.cross_pad[i];
       line.cross_slab[i] = up.cross_slab[i];
@@ -172,78 +174,90 @@ int MultiresEdt::collectLines(int pass, int gb, int gc) {
     line.level = j;
     line.own = !covered;
     line.leaf = true;
-    in_pack_[me] = 0;
+    wk.in_pack[me] = 0;
     if (j > 0) {
       for (int q = 0; q < 4; ++q) {
         const int cb = 2 * vb + (q & 1), cc = 2 * vc + (q >> 1);
         if (inside(j - 1, cb, cc)) {
-          lines_[me].leaf = false;
+          wk.lines[me].leaf = false;
           self(self, me, j - 1, cb, cc);
         }
       }
     }
     if (packing && j < top && line.leaf && line.own) {
       const int s = top - j;
-      pack_cell_[pack_cell_base_[j] + ((vb - (gb << s)) << s) + (vc - (gc << s))] = me;
+      wk.pack_cell[pack_cell_base_[j] + ((vb - (gb << s)) << s) + (vc - (gc << s))] = me;
     }
   };
-  packs_.clear();
+  wk.packs.clear();
   // Packs (envelope passes only): in a group, level j has 2^(top - j) cells along c, so that cells
   // W m .. W m + W - 1 (W = 4, or 2 when there are only two) hold consecutive wrapped slots (d_c is a
   // power of two), adjacent in memory as c (z) is the fastest axis.
   packing = pass != 0 && top > 0;
-  if (packing) std::fill(pack_cell_.begin(), pack_cell_.end(), -1);
+  if (packing) std::fill(wk.pack_cell.begin(), wk.pack_cell.end(), -1);
   visit(visit, 0, top, gb, gc);
   if (!packing) return count;
   for (int j = 0; j < top; ++j) {
     const int s = top - j, side = 1 << s, width = side >= 4 ? 4 : 2;
     for (int lb = 0; lb < side; ++lb) {
       for (int lc = 0; lc < side; lc += width) {
-        const int* l = pack_cell_.data() + pack_cell_base_[j] + (lb << s) + lc;
+        const int* l = wk.pack_cell.data() + pack_cell_base_[j] + (lb << s) + lc;
         if (std::find(l, l + width, -1) != l + width) continue;
         Pack pack{j, width, {l[0], l[1], width == 4 ? l[2] : -1, width == 4 ? l[3] : -1}};
-        packs_.push_back(pack);
-        for (int k = 0; k < width; ++k) in_pack_[l[k]] = 1;
+        wk.packs.push_back(pack);
+        for (int k = 0; k < width; ++k) wk.in_pack[l[k]] = 1;
       }
     }
   }
   return count;
 }
 
-void MultiresEdt::mark(int pass, const Index3& coarse) {
+void MultiresEdt::mark(Worker& wk, int pass, const Index3& coarse) {
   // Marks are stored undilated; runPass dilates them along its scan axis when it reads them. Pass 3 is
   // the change mask.
   const grid::Geometry& g = geometry_;
   if (!g.isInside(g.coarsestLevel(), coarse)) return;
   const std::size_t w = g.wrapIndex(coarse);
+  const bool shared = pool_ != nullptr;  // other threads may mark the same words
   if (pass == 3) {
-    if (!blocks_[w]) block_list_.push_back(static_cast<std::uint32_t>(w));
-    blocks_[w] = 1;
+    const bool listed = shared
+                            ? std::atomic_ref<std::uint8_t>(blocks_[w]).exchange(1, std::memory_order_relaxed)
+                            : std::exchange(blocks_[w], std::uint8_t{1});
+    if (!listed) wk.block_list.push_back(static_cast<std::uint32_t>(w));
     return;
   }
   const Index3& d = g.dims();
   const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
   const std::size_t col = static_cast<std::size_t>(coarse[b] & (d[b] - 1)) * d[c] + (coarse[c] & (d[c] - 1));
   const int ia = coarse[a] & (d[a] - 1);
-  indicator_[pass][col * indicator_words_[pass] + (ia >> 6)] |= std::uint64_t{1} << (ia & 63);
-  columns_[pass][col] = 1;
+  std::uint64_t& word = indicator_[pass][col * indicator_words_[pass] + (ia >> 6)];
+  const std::uint64_t bit = std::uint64_t{1} << (ia & 63);
+  if (shared) {
+    std::atomic_ref<std::uint64_t>(word).fetch_or(bit, std::memory_order_relaxed);
+    std::atomic_ref<std::uint8_t>(columns_[pass][col]).store(1, std::memory_order_relaxed);
+  } else {
+    word |= bit;
+    columns_[pass][col] = 1;
+  }
 }
 
-void MultiresEdt::setFinite(int pass, std::size_t w, bool finite) {
+void MultiresEdt::setFinite(Worker& wk, int pass, std::size_t w, bool finite) {
   // Bit 0: the block has a finite output now; bit 1: it had one before this update (saved on its
-  // first write, bit 2); finite_touched_ lists the blocks whose bits 1-2 endUpdateFinite clears.
+  // first write, bit 2); wk.finite_touched lists the blocks whose bits 1-2 endUpdateFinite clears.
   std::uint8_t& f = finite_[pass][w];
   if (!(f & 4)) {
-    finite_touched_[pass].push_back(static_cast<std::uint32_t>(w));
+    wk.finite_touched[pass].push_back(static_cast<std::uint32_t>(w));
     f = static_cast<std::uint8_t>(4 | ((f & 1) << 1));
   }
   f = static_cast<std::uint8_t>((f & ~1) | (finite ? 1 : 0));
 }
 
 void MultiresEdt::endUpdateFinite() {
-  for (int pass = 0; pass < 2; ++pass) {
-    for (const std::uint32_t w : finite_touched_[pass]) finite_[pass][w] &= 1;
-    finite_touched_[pass].clear();
+  for (Worker& wk : workers_) {
+    for (int pass = 0; pass < 2; ++pass) {
+      for (const std::uint32_t w : wk.finite_touched[pass]) finite_[pass][w] &= 1;
+      wk.finite_touched[pass].clear();
+    }
   }
 }
 
@@ -256,7 +270,7 @@ void MultiresEdt::rebuildFinite() {
   const float* grids[2] = {dz_sq_.data(), dzx_sq_.data()};
   for (int pass = 0; pass < 2; ++pass) {
     std::fill(finite_[pass].begin(), finite_[pass].end(), 0);
-    finite_touched_[pass].clear();
+    for (Worker& wk : workers_) wk.finite_touched[pass].clear();
     for (int j = 0; j <= top; ++j) {
       const Index3& oj = g.offset(j);
       const std::size_t level = static_cast<std::size_t>(j) * g.cellsPerLevel();
@@ -290,18 +304,20 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
   // Memory stride of the scan axis in a per-block array such as finite_ (wrapIndex order: z fastest).
   const std::size_t a_stride = a == 0 ? static_cast<std::size_t>(d.y()) * d.z() : (a == 1 ? d.z() : 1);
   const int words = indicator_words_[pass];
-  for (int gb = o[b]; gb < o[b] + d[b]; ++gb) {
+  // One row of groups (cross b = gb): its groups' outputs, marks and finite_ blocks are its own; the
+  // marks it sets for the next pass and the change mask are shared (mark()).
+  auto row = [&](Worker& wk, int gb) {
     std::uint8_t* columns = columns_[pass].data() + static_cast<std::size_t>(gb & (d[b] - 1)) * d[c];
     // Rows without a marked column have nothing to do (their outputs are T^2 in a sparse batch).
-    if (sparse && std::find(columns, columns + d[c], 1) == columns + d[c]) continue;
+    if (sparse && std::find(columns, columns + d[c], 1) == columns + d[c]) return;
     // The dense x and y passes work on a local copy of the row with the scan axis contiguous; sparse
     // passes gather the few marked lines directly, which is cheaper than copying rows.
     const bool local = !sparse && pass != 0;
-    if (local) copyRow(pass, gb, in, local_.data(), true);
+    if (local) copyRow(wk, pass, gb, in, wk.local.data(), true);
     for (int gc = o[c]; gc < o[c] + d[c]; ++gc) {
       if (!sparse) {
-        const int n = collectLines(pass, gb, gc);
-        processInterval(pass, n, gb, gc, o[a], o[a] + d[a] - 1, kAllInputs, occupancy, in, out, compare,
+        const int n = collectLines(wk, pass, gb, gc);
+        processInterval(wk, pass, n, gb, gc, o[a], o[a] + d[a] - 1, kAllInputs, occupancy, in, out, compare,
                         local, false);
         continue;
       }
@@ -320,7 +336,7 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
       // The group's lines, collected when an interval needs them (an x-pass fill does not).
       int n = -1;
       auto groupLines = [&] {
-        if (n < 0) n = collectLines(pass, gb, gc);
+        if (n < 0) n = collectLines(wk, pass, gb, gc);
         return n;
       };
       // A run [i, e] of marked (2) and dilated (1) cells.
@@ -338,24 +354,24 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
           for (int k = i - dil; k <= e + dil && fill; ++k) fill = (fin[at(k)] & 3) == 0;
         }
         if (!fill) {
-          processInterval(pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, occupancy, in, out,
+          processInterval(wk, pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, occupancy, in, out,
                           compare, local, false);
         } else {
           if (i - dil < 0 || e + dil >= d[a]) {
-            for (int k = i; k <= e; ++k) stats_.face_filled_blocks += marks_[k] == 2 ? 1 : 0;
+            for (int k = i; k <= e; ++k) wk.stats.face_filled_blocks += wk.marks[k] == 2 ? 1 : 0;
           }
           if (pass == 1) {
             // x pass: every slot of the marked blocks, of every level, is set to T^2 (occluded cells too,
             // which no line reads), without collecting the group's lines.
             for (int k = i; k <= e; ++k) {
-              if (marks_[k] != 2) continue;
+              if (wk.marks[k] != 2) continue;
               const Index3 block = axisVector(a, o[a] + k, b, gb, c, gc);
               fillBlock(block, out);
-              stats_.filled_blocks += 1;
-              setFinite(pass, g.wrapIndex(block), false);
+              wk.stats.filled_blocks += 1;
+              setFinite(wk, pass, g.wrapIndex(block), false);
             }
           } else {
-            processInterval(pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, nullptr, in, out,
+            processInterval(wk, pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, nullptr, in, out,
                             compare, local, true);
           }
         }
@@ -373,7 +389,7 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         runs &= all;
         for (std::uint64_t r = runs; r != 0; r &= r - 1) {
           const int i = std::countr_zero(r);
-          marks_[i] = (marked >> i) & 1 ? 2 : 1;
+          wk.marks[i] = (marked >> i) & 1 ? 2 : 1;
         }
         if (!sparse_batch_run_) {
           while (runs != 0) {
@@ -394,40 +410,55 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
           const int ia = (o[a] + i) & (d[a] - 1);
           const bool m = (bits[ia >> 6] >> (ia & 63)) & 1;
           if (m) {
-            for (int k = std::max(0, std::max(prev_mark + dil + 1, i - dil)); k < i; ++k) marks_[k] = 1;
+            for (int k = std::max(0, std::max(prev_mark + dil + 1, i - dil)); k < i; ++k) wk.marks[k] = 1;
             prev_mark = i;
           }
-          marks_[i] = m ? 2 : (i - prev_mark <= dil ? 1 : 0);
+          wk.marks[i] = m ? 2 : (i - prev_mark <= dil ? 1 : 0);
         }
         std::fill(bits, bits + words, 0);
         if (!sparse_batch_run_) {
           for (int i = 0; i < d[a];) {
-            if (!marks_[i]) {
+            if (!wk.marks[i]) {
               ++i;
               continue;
             }
             int e = i;
-            while (e + 1 < d[a] && marks_[e + 1]) ++e;
+            while (e + 1 < d[a] && wk.marks[e + 1]) ++e;
             scanRun(i, e);
             i = e + 1;
           }
           continue;
         }
-        while (!marks_[first]) ++first;
-        while (!marks_[last]) --last;
+        while (!wk.marks[first]) ++first;
+        while (!wk.marks[last]) --last;
         first_mark = first;
         last_mark = last;
-        while (marks_[first_mark] != 2) ++first_mark;
-        while (marks_[last_mark] != 2) --last_mark;
+        while (wk.marks[first_mark] != 2) ++first_mark;
+        while (wk.marks[last_mark] != 2) --last_mark;
       }
       // A sparse batch: one interval from the first to the last marked cell, so that in-place outputs
       // are never read again as inputs of a later interval of the same group. Unmarked cells have T^2
       // inputs (no obstacle for the z pass): only the marked ones are read.
       const std::array<int, 2> inputs = {o[a] + first_mark, o[a] + last_mark};
-      processInterval(pass, groupLines(), gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out,
+      processInterval(wk, pass, groupLines(), gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out,
                       compare, local, false);
     }
-    if (local) copyRow(pass, gb, local_.data(), out, false);
+    if (local) copyRow(wk, pass, gb, wk.local.data(), out, false);
+  };
+  if (!pool_) {
+    for (int gb = o[b]; gb < o[b] + d[b]; ++gb) row(workers_[0], gb);
+  } else {
+    std::atomic<int> next{0};
+    pool_->run([&](int k) {
+      for (int r = next.fetch_add(1); r < d[b]; r = next.fetch_add(1)) row(workers_[k], o[b] + r);
+    });
+  }
+  for (Worker& wk : workers_) {
+    stats_.lines += std::exchange(wk.stats.lines, 0);
+    stats_.vertices += std::exchange(wk.stats.vertices, 0);
+    stats_.pass_vertices[pass] += std::exchange(wk.stats.pass_vertices[pass], 0);
+    stats_.filled_blocks += std::exchange(wk.stats.filled_blocks, 0);
+    stats_.face_filled_blocks += std::exchange(wk.stats.face_filled_blocks, 0);
   }
 }
 
@@ -477,14 +508,14 @@ void MultiresEdt::markObstacleBlocks(const std::uint8_t* occupancy) {
           const Index3 v(vx, vy, oj.z() + ((sz - oj.z()) & (d.z() - 1)));
           if ((v.z() >> s) == last_block || !g.isActive(j, v)) continue;  // occluded cells hold stale values
           last_block = v.z() >> s;
-          mark(0, grid::parentOf(v, s));
+          mark(workers_[0], 0, grid::parentOf(v, s));
         }
       }
     }
   }
 }
 
-void MultiresEdt::copyRow(int pass, int gb, const float* from, float* to, bool to_local) {
+void MultiresEdt::copyRow(Worker& wk, int pass, int gb, const float* from, float* to, bool to_local) {
   // to_local: grid `from` -> local row `to`; else local row `from` -> grid `to`.
   const grid::Geometry& g = geometry_;
   const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
@@ -518,7 +549,7 @@ void MultiresEdt::copyRow(int pass, int gb, const float* from, float* to, bool t
   }
 }
 
-void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a0, int a1,
+void MultiresEdt::processInterval(Worker& wk, int pass, int num_lines, int gb, int gc, int a0, int a1,
                                   std::array<int, 2> inputs, const std::uint8_t* occupancy, const float* in,
                                   float* out, bool compare, bool local, bool fill) {
   const grid::Geometry& g = geometry_;
@@ -579,7 +610,7 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   // or virtual ranges), or only for the merged ones (shared cells, written through the merge buffer).
   auto forOutputRuns = [&](bool merged_only, auto&& fn) {
     for (int li = 0; li < num_lines; ++li) {
-      const Line& line = lines_[li];
+      const Line& line = wk.lines[li];
       const LineTemplate& t = templates_[pass][line.level];
       const auto& rs = rangesFor(line.level);
       for (int q = line.own ? 0 : 1; q < (line.own ? 1 : 3); ++q) {
@@ -595,15 +626,15 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     if (!track_finite) return;
     const int b = kCrossB[pass], c = kCrossC[pass];
     for (int va = a0; va <= a1; ++va) {
-      setFinite(pass, g.wrapIndex(axisVector(a, va, b, gb, c, gc)), finite_a_[va - oa] != 0);
-      finite_a_[va - oa] = 0;
+      setFinite(wk, pass, g.wrapIndex(axisVector(a, va, b, gb, c, gc)), wk.finite_a[va - oa] != 0);
+      wk.finite_a[va - oa] = 0;
     }
   };
   if (fill) {
     // Every input within T is T^2 (runPass checked): so is every output. The marked cells of the
-    // interval (marks_ 2: those whose slot or line changed) are written without a scan; the others
+    // interval (wk.marks 2: those whose slot or line changed) are written without a scan; the others
     // hold T^2 already.
-    const std::uint8_t* marked = marks_.data() - oa;
+    const std::uint8_t* marked = wk.marks.data() - oa;
     forOutputRuns(false, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
       float* dst = out + outCross(line, j);
       const std::uint32_t* am = outA(t);
@@ -614,15 +645,15 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     const int b = kCrossB[pass], c = kCrossC[pass];
     for (int va = a0; va <= a1; ++va) {
       if (marked[va] != 2) continue;
-      stats_.filled_blocks += 1;
-      if (track_finite) setFinite(pass, g.wrapIndex(axisVector(a, va, b, gb, c, gc)), false);
+      wk.stats.filled_blocks += 1;
+      if (track_finite) setFinite(wk, pass, g.wrapIndex(axisVector(a, va, b, gb, c, gc)), false);
     }
     return;
   }
 
   // Reset the merge buffer where this interval writes.
   forOutputRuns(true, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
-    float* slab = slab_.data() + line.cross_slab[j];
+    float* slab = wk.slab.data() + line.cross_slab[j];
     const std::uint32_t* ag = t.a_grid.data();
     for (int i = b; i < e; ++i) slab[ag[i]] = t2;
   });
@@ -631,16 +662,16 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   // A leaf line's own-level cells belong to it alone: written straight to the output, compared first.
   auto directTarget = [&](const Line& line, int j, float** dst, const std::uint32_t** idx) {
     const LineTemplate& t = templates_[pass][line.level];
-    *dst = local ? local_.data() + line.cross_local[j] : out + outCross(line, j);
+    *dst = local ? wk.local.data() + line.cross_local[j] : out + outCross(line, j);
     *idx = local ? t.a_grid.data() : outA(t);
   };
   // Notes a changed output for the next pass, and a finite output for finite_.
   auto note = [&](const float* dst, float val, std::int32_t a_coarse) {
     if (*dst != val) {
-      changed_a_[a_coarse - oa] = 1;
+      wk.changed_a[a_coarse - oa] = 1;
       any_changed = true;
     }
-    if (track_finite && val < t2) finite_a_[a_coarse - oa] = 1;
+    if (track_finite && val < t2) wk.finite_a[a_coarse - oa] = 1;
   };
   // A sparse batch starts from T^2 outputs (in place too: an output is at most its input, so a T^2
   // output has a T^2 input), so it writes only finite values, and those mark the next pass.
@@ -649,9 +680,9 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     if (sparse_batch) {
       if (val < t2) {
         *dst = val;
-        changed_a_[a_coarse - oa] = 1;
+        wk.changed_a[a_coarse - oa] = 1;
         any_changed = true;
-        if (track_finite) finite_a_[a_coarse - oa] = 1;
+        if (track_finite) wk.finite_a[a_coarse - oa] = 1;
       }
       return;
     }
@@ -682,12 +713,12 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     const Range& r = rangesFor(pack.level)[0];
     if (r.out_lo >= r.out_hi) return;
     const Line* lane[W];
-    for (int l = 0; l < W; ++l) lane[l] = &lines_[pack.lines[l]];
-    stats_.lines += W;
-    stats_.vertices += W * (r.in_hi - r.in_lo);
-    stats_.pass_vertices[pass] += W * (r.in_hi - r.in_lo);
+    for (int l = 0; l < W; ++l) lane[l] = &wk.lines[pack.lines[l]];
+    wk.stats.lines += W;
+    wk.stats.vertices += W * (r.in_hi - r.in_lo);
+    wk.stats.pass_vertices[pass] += W * (r.in_hi - r.in_lo);
     const double* pos_m = t.pos_m.data();
-    double* lanes_f = pack_f_.data() - W * static_cast<std::ptrdiff_t>(r.in_lo);  // indexed by vertex
+    double* lanes_f = wk.pack_f.data() - W * static_cast<std::ptrdiff_t>(r.in_lo);  // indexed by vertex
     forRuns(t, r.in_lo, r.in_hi, [&](int j, int b, int e) {
       const std::uint32_t* am = inA(t);
       if (j == pack.level) {  // the lanes' own cells, adjacent
@@ -730,7 +761,7 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
         for (int p = 0; p < kPairs; ++p) val[p] = __builtin_convertvector(m[p], Lanes2f);
         if (j != pack.level) {
           for (int l = 0; l < W; ++l) {
-            float& sl = slab_[lane[l]->cross_slab[j] + t.a_grid[i]];
+            float& sl = wk.slab[lane[l]->cross_slab[j] + t.a_grid[i]];
             sl = std::min(sl, val[l / 2][l % 2]);
           }
           continue;
@@ -752,15 +783,15 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
           std::memcpy(cell + 2 * p, &val[p], sizeof val[p]);
         }
         if (compare && changed) {
-          changed_a_[t.a_coarse[i] - oa] = 1;
+          wk.changed_a[t.a_coarse[i] - oa] = 1;
           any_changed = true;
         }
-        if (track_finite && finite) finite_a_[t.a_coarse[i] - oa] = 1;
+        if (track_finite && finite) wk.finite_a[t.a_coarse[i] - oa] = 1;
       }
     });
   };
   if (use_packs) {
-    for (const Pack& pack : packs_) {
+    for (const Pack& pack : wk.packs) {
       if (pack.width == 4) {
         scanPack.template operator()<4>(pack);
       } else {
@@ -769,23 +800,23 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
     }
   }
 
-  double* pos = env_pos_.data();
-  double* f = env_f_.data();
-  double* z = env_z_.data();
-  double* ep = env_ep_.data();
-  double* ef = env_ef_.data();
-  double* eg = env_eg_.data();
+  double* pos = wk.env_pos.data();
+  double* f = wk.env_f.data();
+  double* z = wk.env_z.data();
+  double* ep = wk.env_ep.data();
+  double* ef = wk.env_ef.data();
+  double* eg = wk.env_eg.data();
   for (int li = 0; li < num_lines; ++li) {
-    if (use_packs && in_pack_[li]) continue;
-    const Line& line = lines_[li];
+    if (use_packs && wk.in_pack[li]) continue;
+    const Line& line = wk.lines[li];
     const LineTemplate& t = templates_[pass][line.level];
     const auto& rs = rangesFor(line.level);
     for (int q = line.own ? 0 : 1; q < (line.own ? 1 : 3); ++q) {
       const int in_lo = rs[q].in_lo, in_hi = rs[q].in_hi, out_lo = rs[q].out_lo, out_hi = rs[q].out_hi;
       if (out_lo >= out_hi) continue;
-      stats_.lines += 1;
-      stats_.vertices += in_hi - in_lo;
-      stats_.pass_vertices[pass] += in_hi - in_lo;
+      wk.stats.lines += 1;
+      wk.stats.vertices += in_hi - in_lo;
+      wk.stats.pass_vertices[pass] += in_hi - in_lo;
       if (pass == 0 && sparse_batch) {
         // L1 along z in a sparse batch: only the obstacles (in the marked cells) and the outputs within
         // T of them; the same arithmetic as the scan below: min(x - last obstacle, next obstacle - x).
@@ -808,7 +839,7 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
         int k = 0;  // first obstacle after x
         forRuns(t, env_lo, env_hi, [&](int j, int b, int e) {
           const bool direct = line.leaf && j == line.level;
-          float* slab = slab_.data() + line.cross_slab[j];
+          float* slab = wk.slab.data() + line.cross_slab[j];
           float* dst = nullptr;
           const std::uint32_t* idx = nullptr;
           if (direct) directTarget(line, j, &dst, &idx);
@@ -831,7 +862,7 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
         // L1 along z: forward distance from the last obstacle (-1 marks an obstacle), then backward.
         double last = -std::numeric_limits<double>::infinity();
         int obstacles = 0;
-        double* fw = l1_fw_.data();  // indexed by vertex
+        double* fw = wk.l1_fw.data();  // indexed by vertex
         forRuns(t, in_lo, in_hi, [&](int j, int b, int e) {
           const std::uint8_t* occ = occupancy + line.cross_mem[j];
           const std::uint32_t* am = t.a_mem.data();
@@ -858,7 +889,7 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
           if (b >= e) continue;
           const int j = t.run_level[r];
           const bool direct = line.leaf && j == line.level;
-          float* slab = slab_.data() + line.cross_slab[j];
+          float* slab = wk.slab.data() + line.cross_slab[j];
           float* dst = nullptr;
           const std::uint32_t* idx = nullptr;
           if (direct) directTarget(line, j, &dst, &idx);
@@ -884,7 +915,7 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
       // Lower envelope of parabolas (Felzenszwalb-Huttenlocher) on the vertices nearer than T.
       int n = 0;
       forRuns(t, in_lo, in_hi, [&](int j, int b, int e) {
-        const float* src = local ? local_.data() + line.cross_local[j] : in + inCross(line, j);
+        const float* src = local ? wk.local.data() + line.cross_local[j] : in + inCross(line, j);
         const std::uint32_t* am = local ? t.a_grid.data() : inA(t);
         for (int i = b; i < e; ++i) {
           const float fi = src[am[i]];
@@ -942,7 +973,7 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
           }
           return;
         }
-        float* slab = slab_.data() + line.cross_slab[j];
+        float* slab = wk.slab.data() + line.cross_slab[j];
         for (int i = b; i < e; ++i) {
           const double x = t.pos_m[i];
           while (z[e_idx + 1] < x) ++e_idx;
@@ -957,8 +988,8 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
 
   // Write the merged values; note which coarse cells along the scan axis changed.
   forOutputRuns(true, [&](const Line& line, const LineTemplate& t, int j, int b, int e) {
-    const float* slab = slab_.data() + line.cross_slab[j];
-    float* dst = local ? local_.data() + line.cross_local[j] : out + outCross(line, j);
+    const float* slab = wk.slab.data() + line.cross_slab[j];
+    float* dst = local ? wk.local.data() + line.cross_local[j] : out + outCross(line, j);
     const std::uint32_t* am = local ? t.a_grid.data() : outA(t);
     const std::uint32_t* ag = t.a_grid.data();
     if (!compare) {
@@ -971,9 +1002,9 @@ void MultiresEdt::processInterval(int pass, int num_lines, int gb, int gc, int a
   if (!compare || !any_changed) return;
   const int b = kCrossB[pass], c = kCrossC[pass];
   for (int va = a0; va <= a1; ++va) {
-    if (!changed_a_[va - oa]) continue;
-    changed_a_[va - oa] = 0;
-    if (pass < 2 || mark_mask_) mark(pass + 1, axisVector(a, va, b, gb, c, gc));
+    if (!wk.changed_a[va - oa]) continue;
+    wk.changed_a[va - oa] = 0;
+    if (pass < 2 || mark_mask_) mark(wk, pass + 1, axisVector(a, va, b, gb, c, gc));
   }
 }
 

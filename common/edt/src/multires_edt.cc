@@ -49,6 +49,8 @@ std::string EdtOptions::invalidReason() const {
     why << "truncation_m must be a positive finite number, got " << truncation_m;
   } else if (truncation_m > 1e3) {
     why << "truncation_m must be at most 1000 m, got " << truncation_m;
+  } else if (threads < 1 || threads > 64) {
+    why << "threads must be 1 to 64, got " << threads;
   }
   return why.str();
 }
@@ -106,7 +108,6 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
     max_nodes = std::max(max_nodes, nodes);
     max_lines = std::max(max_lines, nodes);
   }
-  slab_.assign(max_nodes * static_cast<std::size_t>(max_d), trunc_sq_m2_);
   // Local rows of the batch x and y passes: per level min(2^(top-j), d_b) rows of d_c * d_a cells.
   std::size_t max_local = 0;
   const int scan[3] = {2, 0, 1}, cb[3] = {0, 1, 0}, cc[3] = {1, 2, 2};
@@ -120,29 +121,30 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
     }
     max_local = std::max(max_local, off);
   }
-  local_.assign(max_local, trunc_sq_m2_);
-  lines_.resize(max_lines);
-  in_pack_.assign(max_lines, 0);
-  packs_.reserve(max_lines / 2);
   std::size_t pack_cells = 0;
   for (int j = 0; j < top; ++j) {
     pack_cell_base_[j] = static_cast<int>(pack_cells);
     pack_cells += std::size_t{1} << (2 * (top - j));
   }
-  pack_cell_.assign(pack_cells, -1);
   const std::size_t max_vertices =
       static_cast<std::size_t>(g.numLevels()) * static_cast<std::size_t>(max_d) + 2;
-  env_pos_.resize(max_vertices);
-  env_f_.resize(max_vertices);
-  env_z_.resize(max_vertices + 1);
-  env_ep_.resize(max_vertices);
-  env_ef_.resize(max_vertices);
-  env_eg_.resize(max_vertices);
-  l1_fw_.resize(max_vertices);
-  pack_f_.resize(4 * max_vertices);
-  changed_a_.assign(static_cast<std::size_t>(max_d), 0);
-  finite_a_.assign(static_cast<std::size_t>(max_d), 0);
-  marks_.assign(static_cast<std::size_t>(max_d), 0);
+  workers_.resize(static_cast<std::size_t>(options_.threads));
+  for (Worker& w : workers_) {
+    w.slab.assign(max_nodes * static_cast<std::size_t>(max_d), trunc_sq_m2_);
+    w.local.assign(max_local, trunc_sq_m2_);
+    w.lines.resize(max_lines);
+    w.in_pack.assign(max_lines, 0);
+    w.packs.reserve(max_lines / 2);
+    w.pack_cell.assign(pack_cells, -1);
+    for (std::vector<double>* v : {&w.env_pos, &w.env_f, &w.env_ep, &w.env_ef, &w.env_eg, &w.l1_fw})
+      v->resize(max_vertices);
+    w.env_z.resize(max_vertices + 1);
+    w.pack_f.resize(4 * max_vertices);
+    w.changed_a.assign(static_cast<std::size_t>(max_d), 0);
+    w.finite_a.assign(static_cast<std::size_t>(max_d), 0);
+    w.marks.assign(static_cast<std::size_t>(max_d), 0);
+  }
+  if (options_.threads > 1) pool_ = std::make_unique<WorkerPool>(options_.threads);
   for (auto& per_pass : templates_) {
     for (int k = 0; k <= top; ++k) {
       LineTemplate& t = per_pass[k];
@@ -194,7 +196,7 @@ Status MultiresEdt::computeBatch(const occupancy::OccupancyGrid& grid) {
       std::fill(v->begin(), v->end(), trunc_sq_m2_);
     for (int pass = 0; pass < 2 && track_finite_; ++pass) {
       std::fill(finite_[pass].begin(), finite_[pass].end(), 0);
-      finite_touched_[pass].clear();
+      for (Worker& w : workers_) w.finite_touched[pass].clear();
     }
     markObstacleBlocks(occ);
     sparse_batch_run_ = true;
@@ -228,7 +230,7 @@ void MultiresEdt::markDirtyFromScroll(const ScrollStep& step) {
                            Index3(grid::parentOf(Index3(box.hi.array() - 1), s).array() + 1 + grow)};
     const grid::Box window = grid::windowBox(g.offset(top), d);
     grid::forEachCell(coarse.intersect(window), [&](const Index3& v) {
-      for (int pass = 0; pass < 4; ++pass) mark(pass, v);
+      for (int pass = 0; pass < 4; ++pass) mark(workers_[0], pass, v);
     });
   };
   for (int l = 0; l < g.numLevels(); ++l) {
@@ -281,7 +283,7 @@ Result<ChangeMask> MultiresEdt::update(const occupancy::OccupancyGrid& grid, con
   for (const ScrollStep& step : delta.scrolls) markDirtyFromScroll(step);
   for (const occupancy::CellChange& ch : delta.changes) {
     if (ch.level < 0 || ch.level >= g.numLevels()) continue;  // from outside: ignore bad levels
-    mark(0, grid::parentOf(ch.cell, top - ch.level));
+    mark(workers_[0], 0, grid::parentOf(ch.cell, top - ch.level));
   }
   const std::uint8_t* occ = grid.levelCells(0).data();
   mark_mask_ = true;
@@ -297,15 +299,17 @@ Result<ChangeMask> MultiresEdt::update(const occupancy::OccupancyGrid& grid, con
   mask.coarse_offset = o;
   mask.blocks.assign(g.cellsPerLevel(), 0);
   const std::size_t yz = static_cast<std::size_t>(d.y()) * d.z();
-  for (const std::uint32_t w : block_list_) {
-    const int wx = static_cast<int>(w / yz), wy = static_cast<int>(w / d.z() % d.y()),
-              wz = static_cast<int>(w % d.z());
-    const std::size_t gx = (wx - o.x()) & (d.x() - 1), gy = (wy - o.y()) & (d.y() - 1),
-                      gz = (wz - o.z()) & (d.z() - 1);
-    mask.blocks[(gx * d.y() + gy) * d.z() + gz] = 1;
-    blocks_[w] = 0;
+  for (Worker& worker : workers_) {
+    for (const std::uint32_t w : worker.block_list) {
+      const int wx = static_cast<int>(w / yz), wy = static_cast<int>(w / d.z() % d.y()),
+                wz = static_cast<int>(w % d.z());
+      const std::size_t gx = (wx - o.x()) & (d.x() - 1), gy = (wy - o.y()) & (d.y() - 1),
+                        gz = (wz - o.z()) & (d.z() - 1);
+      mask.blocks[(gx * d.y() + gy) * d.z() + gz] = 1;
+      blocks_[w] = 0;
+    }
+    worker.block_list.clear();
   }
-  block_list_.clear();
   return mask;
 }
 
@@ -371,21 +375,24 @@ Status MultiresEdt::importState(const DistanceState& state) {
   return Status::ok();
 }
 
+std::size_t MultiresEdt::Worker::allocatedBytes() const {
+  std::size_t n = (slab.capacity() + local.capacity()) * sizeof(float);
+  for (const std::vector<double>* v : {&env_pos, &env_f, &env_z, &env_ep, &env_ef, &env_eg, &l1_fw, &pack_f})
+    n += v->capacity() * sizeof(double);
+  n += lines.capacity() * sizeof(Line) + packs.capacity() * sizeof(Pack) + pack_cell.capacity() * sizeof(int);
+  n += in_pack.capacity() + changed_a.capacity() + finite_a.capacity() + marks.capacity();
+  n += (finite_touched[0].capacity() + finite_touched[1].capacity() + block_list.capacity()) *
+       sizeof(std::uint32_t);
+  return n;
+}
+
 std::size_t MultiresEdt::allocatedBytes() const {
-  std::size_t n =
-      (dist_sq_.capacity() + dz_sq_.capacity() + dzx_sq_.capacity() + slab_.capacity() + local_.capacity()) *
-      sizeof(float);
-  n += (env_pos_.capacity() + env_f_.capacity() + env_z_.capacity() + l1_fw_.capacity()) * sizeof(double);
-  n += (env_ep_.capacity() + env_ef_.capacity() + env_eg_.capacity()) * sizeof(double) +
-       lines_.capacity() * sizeof(Line) + changed_a_.capacity() + marks_.capacity();
-  n += packs_.capacity() * sizeof(Pack) + in_pack_.capacity() + pack_cell_.capacity() * sizeof(int) +
-       pack_f_.capacity() * sizeof(double);
+  std::size_t n = (dist_sq_.capacity() + dz_sq_.capacity() + dzx_sq_.capacity()) * sizeof(float);
+  for (const Worker& w : workers_) n += w.allocatedBytes();
   for (const auto& ind : indicator_) n += ind.capacity() * sizeof(std::uint64_t);
   for (const auto& col : columns_) n += col.capacity();
-  for (int pass = 0; pass < 2; ++pass)
-    n += finite_[pass].capacity() + finite_touched_[pass].capacity() * sizeof(std::uint32_t);
-  n += finite_a_.capacity();
-  n += blocks_.capacity() + block_list_.capacity() * sizeof(std::uint32_t);
+  for (int pass = 0; pass < 2; ++pass) n += finite_[pass].capacity();
+  n += blocks_.capacity();
   for (const auto& per_pass : templates_) {
     for (const LineTemplate& t : per_pass) {
       n += t.level.capacity() + t.a_mem.capacity() * 4 + t.a_pad.capacity() * 4 +

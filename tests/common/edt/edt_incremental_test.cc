@@ -137,6 +137,40 @@ TEST(EdtIncremental, EqualsBatchAfterRandomFlipsAndScrolls) {
   }
 }
 
+// Threads share each pass by rows of groups: the distances and the change masks are the same as with
+// one thread, bit for bit, batch and incremental, through random flips and scrolls.
+TEST(EdtIncremental, ThreadsGiveTheSameResults) {
+  const Config configs[] = {
+      {Index3(16, 16, 8), 3, 1.0, 0.05}, {Index3(8, 8, 8), 4, 1.0, 0.05}, {Index3(16, 16, 8), 1, 1.0, 0.05}};
+  std::uint64_t salt = 300;
+  for (const Config& c : configs) {
+    auto rng = test::seededRng(salt++);
+    occupancy::OccupancyGrid grid = makeGrid(c.dims, c.levels, 0.15, Index3(5, -2, 3));
+    testing::fillRandom(&grid, c.p_occupied, 0.05, rng);
+    EdtOptions one_opt, many_opt;
+    many_opt.threads = 3;
+    MultiresEdt one = makeEdt(grid, one_opt), many = makeEdt(grid, many_opt);
+    ASSERT_TRUE(one.computeBatch(grid).isOk());
+    ASSERT_TRUE(many.computeBatch(grid).isOk());
+    std::uniform_int_distribution<int> small(-2, 2), big(-30, 30), count(0, 40);
+    for (int step = 0; step < 40; ++step) {
+      MapDelta delta;
+      Index3 c0 = grid.geometry().centreCell() + Index3(small(rng), small(rng), small(rng));
+      if (step % 7 == 3) c0 += Index3(big(rng), big(rng), 0);
+      delta.addScroll(grid.scrollToCentre(c0));
+      for (int f = count(rng); f > 0; --f) randomFlip(&grid, &delta, rng);
+      auto a = one.update(grid, delta), b = many.update(grid, delta);
+      ASSERT_TRUE(a.isOk() && b.isOk());
+      ASSERT_EQ(a.value().blocks, b.value().blocks) << "L=" << c.levels << " step " << step;
+      ASSERT_EQ(one.lastStats().vertices, many.lastStats().vertices) << "L=" << c.levels << " step " << step;
+      test::forEachActiveCell(grid.geometry(), [&](int l, const Index3& v) {
+        ASSERT_EQ(one.squaredDistanceM2(l, v), many.squaredDistanceM2(l, v))
+            << "L=" << c.levels << " step " << step << " level " << l << " cell " << describe(v);
+      });
+    }
+  }
+}
+
 // Sparse maps and small scrolls: most rescans near the moved window faces see only T^2 inputs and are
 // written without a scan (UpdateStats::filled_blocks); the result must still equal the batch.
 TEST(EdtIncremental, SparseMapsWithSmallScrollsEqualBatch) {

@@ -15,11 +15,13 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
 
 #include "scrollgrid/base/status.h"
+#include "scrollgrid/base/worker_pool.h"
 #include "scrollgrid/edt/map_delta.h"
 #include "scrollgrid/grid/geometry.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"
@@ -35,6 +37,9 @@ struct EdtOptions {
   // Batch: scan only where an obstacle (then a finite distance) is within T along the scan axis; the
   // rest is T by construction. False scans every line in full (the plain algorithm, for comparison).
   bool sparse_batch = true;
+  // Threads that share each pass (its rows of groups); 1 runs everything on the calling thread. The
+  // results are the same for any number.
+  int threads = 1;
 
   std::string invalidReason() const;
   Status validate() const;
@@ -148,12 +153,41 @@ class MultiresEdt {
     std::array<std::uint32_t, grid::kMaxLevels> cross_slab{};   // slab row start per level >= level
     std::array<std::uint32_t, grid::kMaxLevels> cross_local{};  // row start in local_ (batch x, y passes)
   };
+  // Packs of a group (envelope passes): W = 4 (or 2) leaf lines of one level at the same cross b and
+  // at cross c (z) W m .. W m + W - 1, whose cells are adjacent in memory, so that processInterval
+  // scans them together, one vertex of all W at a time (collectLines).
+  struct Pack {
+    int level;
+    int width;
+    std::array<int, 4> lines;
+  };
+  // What a thread needs to run groups of a pass: the current group's lines and buffers, and what it
+  // found for after the pass (finite_ blocks touched, change-mask blocks, counts).
+  struct Worker {
+    std::vector<Line> lines;   // lines of the current group, Morton order (sized for the largest group)
+    std::vector<float> slab;   // merge buffer of the current group
+    std::vector<float> local;  // one coarse cross row of the grid, scan axis contiguous (dense batch)
+    std::vector<double> env_pos, env_f, env_z, env_ep, env_ef, env_eg;  // envelope scratch
+    std::vector<double> l1_fw;                                          // L1 scratch
+    std::vector<Pack> packs;
+    std::vector<std::uint8_t> in_pack;  // per line: 1 in a pack
+    std::vector<int> pack_cell;  // collectLines' scratch: per level below the coarsest, the line of each
+                                 // cross cell of the group (from pack_cell_base_)
+    std::vector<double> pack_f;  // the pack's inputs, W lanes per vertex
+    std::vector<std::uint8_t> changed_a;  // coarse scan-axis cells that changed in the current group
+    std::vector<std::uint8_t> finite_a;   // the same with a finite output
+    std::vector<std::uint8_t> marks;      // dilated indicator column of the current group
+    std::array<std::vector<std::uint32_t>, 2> finite_touched;  // blocks whose finite_ bits 1-2 to clear
+    std::vector<std::uint32_t> block_list;                     // blocks newly in the change mask
+    UpdateStats stats;                                         // counts only, added to stats_ after each pass
+    std::size_t allocatedBytes() const;
+  };
   MultiresEdt(const grid::Geometry& geometry, const EdtOptions& options);
 
   void adoptGeometry(const grid::LevelOffsets& offsets);
   void buildTemplates();
   void buildObstacleTable(const occupancy::OccupancyParams& params);
-  int collectLines(int pass, int gb, int gc);
+  int collectLines(Worker& wk, int pass, int gb, int gc);
   // Runs one pass over all groups (sparse == false) or over the coarse intervals marked in
   // indicator_[pass], which it consumes (leaves zero). Changed outputs mark pass + 1 (the change mask
   // after the last pass, when mark_mask_).
@@ -166,17 +200,17 @@ class MultiresEdt {
   // Scans the lines of group (gb, gc) for the outputs in coarse cells [a0, a1] along the scan axis,
   // reading inputs within T of them, only in coarse cells [inputs[0], inputs[1]] (the others are known
   // to be T^2). fill: every input is T^2; the outputs are set to T^2 without a scan.
-  void processInterval(int pass, int num_lines, int gb, int gc, int a0, int a1, std::array<int, 2> inputs,
-                       const std::uint8_t* occupancy, const float* in, float* out, bool compare, bool local,
-                       bool fill);
-  // Batch x and y passes: copies the cells of coarse cross row gb between a grid and local_, where the
+  void processInterval(Worker& wk, int pass, int num_lines, int gb, int gc, int a0, int a1,
+                       std::array<int, 2> inputs, const std::uint8_t* occupancy, const float* in, float* out,
+                       bool compare, bool local, bool fill);
+  // Batch x and y passes: copies the cells of coarse cross row gb between a grid and wk.local, where the
   // scan axis is contiguous (level-major, then cross b, cross c, scan axis).
-  void copyRow(int pass, int gb, const float* from, float* to, bool to_local);
+  void copyRow(Worker& wk, int pass, int gb, const float* from, float* to, bool to_local);
   // Marks coarsest cell `coarse` (world coordinates; ignored outside the window) for pass 0-2, or in
-  // the change mask (pass 3).
-  void mark(int pass, const Index3& coarse);
+  // the change mask (pass 3, listed in wk.block_list). Atomic when several threads run a pass.
+  void mark(Worker& wk, int pass, const Index3& coarse);
   // finite_ bookkeeping: a written block's flag; the end of an update; a full rebuild (dense batch).
-  void setFinite(int pass, std::size_t w, bool finite);
+  void setFinite(Worker& wk, int pass, std::size_t block, bool finite);
   void endUpdateFinite();
   void rebuildFinite();
   void markDirtyFromScroll(const ScrollStep& step);
@@ -209,34 +243,12 @@ class MultiresEdt {
   std::size_t row_pad_ = 0;     // floats after each x row in dz_sq_, dzx_sq_
 
   std::array<std::array<LineTemplate, grid::kMaxLevels>, 3> templates_;
-  std::vector<Line> lines_;   // lines of the current group, Morton order (sized for the largest group)
-  std::vector<float> slab_;   // merge buffer of the current group
-  std::vector<float> local_;  // one coarse cross row of the grid, scan axis contiguous (batch)
   std::array<std::array<std::uint32_t, grid::kMaxLevels>, 3> local_offset_{};  // per pass, per level
-  std::vector<double> env_pos_;                                                // envelope scratch
-  std::vector<double> env_f_;
-  std::vector<double> env_z_;
-  std::vector<double> env_ep_;
-  std::vector<double> env_ef_;
-  std::vector<double> env_eg_;
-  std::vector<double> l1_fw_;  // L1 scratch
-  // Packs of the current group (envelope passes): W = 4 (or 2) leaf lines of one level at the same
-  // cross b and at cross c (z) W m .. W m + W - 1, whose cells are adjacent in memory, so that
-  // processInterval scans them together, one vertex of all W at a time (collectLines). in_pack_ per
-  // line: 1 in a pack. pack_cell_: collectLines' scratch, per level below the coarsest (from
-  // pack_cell_base_), the line of each cross cell of the group. pack_f_: the lanes' inputs per vertex.
-  struct Pack {
-    int level;
-    int width;
-    std::array<int, 4> lines;
-  };
-  std::vector<Pack> packs_;
-  std::vector<std::uint8_t> in_pack_;
-  std::vector<int> pack_cell_;
-  std::array<int, grid::kMaxLevels> pack_cell_base_{};
-  std::vector<double> pack_f_;
-  std::vector<std::uint8_t> changed_a_;  // coarse scan-axis cells that changed in the current group
-  std::vector<std::uint8_t> marks_;      // dilated indicator column of the current group
+  std::array<int, grid::kMaxLevels> pack_cell_base_{};  // Worker::pack_cell, per level below the coarsest
+  // The scratch of each thread that runs a pass (EdtOptions::threads), and the threads beyond the
+  // calling one.
+  std::vector<Worker> workers_;
+  std::unique_ptr<WorkerPool> pool_;
   // Coarsest-level indicators (one bit per coarsest cell): which outputs of each pass to recompute,
   // per group column (index wrapped (b, c): b * d_c + c) indicator_words_[pass] 64-bit words along the
   // scan axis (bit: wrapped scan-axis index), so that reading a column touches one or two cache lines;
@@ -245,8 +257,7 @@ class MultiresEdt {
   std::array<std::vector<std::uint64_t>, 3> indicator_;
   std::array<int, 3> indicator_words_{};
   std::array<std::vector<std::uint8_t>, 3> columns_;
-  std::vector<std::uint8_t> blocks_;
-  std::vector<std::uint32_t> block_list_;
+  std::vector<std::uint8_t> blocks_;  // the change mask's blocks; Worker::block_list lists them
   bool mark_mask_ = false;
   // Incremental: per block (wrapIndex order), whether the output of pass 0 (dz_sq_) or 1 (dzx_sq_) has a
   // finite value (< T^2) in any cell of the block (bit 0), and whether it had one before the current
@@ -255,8 +266,6 @@ class MultiresEdt {
   // as the scan they would save.
   bool track_finite_ = false;
   std::array<std::vector<std::uint8_t>, 2> finite_;
-  std::array<std::vector<std::uint32_t>, 2> finite_touched_;
-  std::vector<std::uint8_t> finite_a_;  // coarse scan-axis cells with a finite output in the current group
 };
 
 }  // namespace scrollgrid::edt

@@ -219,6 +219,13 @@ TEST(EdtBatch, RejectsOtherConfiguration) {
   EdtOptions bad;
   bad.truncation_m = -1.0;
   EXPECT_FALSE(MultiresEdt::create(other, bad).isOk());
+  for (const int threads : {0, -2, 65}) {
+    EdtOptions no_threads;
+    no_threads.threads = threads;
+    auto r = MultiresEdt::create(other, no_threads);
+    ASSERT_FALSE(r.isOk()) << threads;
+    EXPECT_NE(r.status().message().find("threads"), std::string::npos) << r.status().message();
+  }
 }
 
 }  // namespace

@@ -313,7 +313,7 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
     // The dense x and y passes work on a local copy of the row with the scan axis contiguous; sparse
     // passes gather the few marked lines directly, which is cheaper than copying rows.
     const bool local = !sparse && pass != 0;
-    if (local) copyRow(wk, pass, gb, in, wk.local.data(), true);
+    if (local) copyRow(pass, gb, in, wk.local.data(), true);
     for (int gc = o[c]; gc < o[c] + d[c]; ++gc) {
       if (!sparse) {
         const int n = collectLines(wk, pass, gb, gc);
@@ -443,7 +443,7 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
       processInterval(wk, pass, groupLines(), gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out,
                       compare, local, false);
     }
-    if (local) copyRow(wk, pass, gb, wk.local.data(), out, false);
+    if (local) copyRow(pass, gb, wk.local.data(), out, false);
   };
   if (!pool_) {
     for (int gb = o[b]; gb < o[b] + d[b]; ++gb) row(workers_[0], gb);
@@ -515,7 +515,7 @@ void MultiresEdt::markObstacleBlocks(const std::uint8_t* occupancy) {
   }
 }
 
-void MultiresEdt::copyRow(Worker& wk, int pass, int gb, const float* from, float* to, bool to_local) {
+void MultiresEdt::copyRow(int pass, int gb, const float* from, float* to, bool to_local) {
   // to_local: grid `from` -> local row `to`; else local row `from` -> grid `to`.
   const grid::Geometry& g = geometry_;
   const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];

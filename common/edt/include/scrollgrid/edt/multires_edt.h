@@ -205,7 +205,7 @@ class MultiresEdt {
                        bool compare, bool local, bool fill);
   // Batch x and y passes: copies the cells of coarse cross row gb between a grid and wk.local, where the
   // scan axis is contiguous (level-major, then cross b, cross c, scan axis).
-  void copyRow(Worker& wk, int pass, int gb, const float* from, float* to, bool to_local);
+  void copyRow(int pass, int gb, const float* from, float* to, bool to_local);
   // Marks coarsest cell `coarse` (world coordinates; ignored outside the window) for pass 0-2, or in
   // the change mask (pass 3, listed in wk.block_list). Atomic when several threads run a pass.
   void mark(Worker& wk, int pass, const Index3& coarse);

@@ -2,6 +2,7 @@
 // 0.15 m), with the occupancy of the synthetic forest flight (3 m/s, 20 Hz, ranges up to 20 m).
 // Incremental: one camera frame of changes (its scroll and flipped cells) per iteration; on one thread,
 // and (BM_EdtIncrementalThreads/<grid>/2) with two threads sharing each pass.
+// Patch: exporting and applying one frame's distance patch (services/edt -> planner).
 // Query: the planner's pattern, 13 control points x 10 samples per segment, distance and gradient.
 
 #include <algorithm>
@@ -111,6 +112,45 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key, int thre
   state.counters["frame_max_ms"] = frame_ms.back();
 }
 
+// The distance patch of one frame's update, as the edt service sends it and the planner applies it:
+// exportPatch, then importPatch into a copy kept from patches since the batch.
+void BM_EdtPatch(benchmark::State& state, const std::string& key) {
+  const auto& frames = test::forestFlightFrames();
+  occupancy::OccupancyGrid g = test::warmedForestGrid(key);
+  edt::MultiresEdt sut = makeEdt(g, true);
+  edt::MultiresEdt copy = makeEdt(g, false);
+  auto restart = [&] {
+    (void)sut.computeBatch(g);
+    (void)copy.importState(sut.exportState());
+  };
+  restart();
+  int k = kWarmupFrames;
+  long long cells = 0, blocks = 0;
+  edt::MapDelta delta;
+  for (auto _ : state) {
+    state.PauseTiming();
+    if (k == static_cast<int>(frames.size())) {
+      g = test::warmedForestGrid(key);
+      restart();
+      k = kWarmupFrames;
+    }
+    const sim::CameraFrame& f = frames[k++];
+    delta.clear();
+    delta.addScroll(g.scrollTo(f.body_position_m).value());
+    delta.addUpdate(g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value());
+    const edt::ChangeMask mask = sut.update(g, delta).value();
+    blocks += static_cast<long long>(mask.changedBlocks());
+    state.ResumeTiming();
+    const std::vector<float> patch = sut.exportPatch(mask);
+    benchmark::DoNotOptimize(copy.importPatch(g.geometry().offsets(), mask, patch).isOk());
+    cells += static_cast<long long>(patch.size());
+  }
+  state.counters["cells"] =
+      benchmark::Counter(static_cast<double>(cells), benchmark::Counter::kAvgIterations);
+  state.counters["blocks"] =
+      benchmark::Counter(static_cast<double>(blocks), benchmark::Counter::kAvgIterations);
+}
+
 // 13 control points, 10 samples per segment: 130 distance + gradient queries along the path ahead.
 void BM_EdtQuery(benchmark::State& state, const std::string& key) {
   const occupancy::OccupancyGrid g = test::warmedForestGrid(key);
@@ -149,6 +189,11 @@ const int kRegistered = [] {
     if (!uniform) {  // the edt service's setting (deploy/config): two threads share each pass
       benchmark::RegisterBenchmark(("BM_EdtIncrementalThreads/" + s.key + "/2").c_str(), BM_EdtIncremental,
                                    s.key, 2)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
+    if (!uniform) {
+      benchmark::RegisterBenchmark(("BM_EdtPatch/" + s.key).c_str(), BM_EdtPatch, s.key)
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime();
     }

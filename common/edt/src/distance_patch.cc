@@ -8,7 +8,10 @@ namespace scrollgrid::edt {
 
 std::size_t patchCellCount(const grid::Geometry& geometry, const ChangeMask& mask) {
   std::size_t n = 0;
-  forEachPatchCell(geometry, mask, [&](int, const Index3&) { ++n; });
+  forEachPatchBox(geometry, mask, [&](int, const Index3& lo, const Index3& hi) {
+    const Index3 size = (hi - lo).cwiseMax(0);
+    n += static_cast<std::size_t>(size.x()) * size.y() * size.z();
+  });
   return n;
 }
 
@@ -21,10 +24,12 @@ bool maskMatches(const grid::Geometry& geometry, const ChangeMask& mask) {
 
 std::vector<float> MultiresEdt::exportPatch(const ChangeMask& mask) const {
   SCROLLGRID_CHECK(maskMatches(geometry_, mask), "exportPatch: the mask does not fit the transform");
-  std::vector<float> out;
-  out.reserve(patchCellCount(geometry_, mask));
-  forEachPatchCell(geometry_, mask, [&](int level, const Index3& cell) {
-    out.push_back(std::sqrt(dist_sq_[geometry_.levelIndex(level, cell)]));
+  std::vector<float> out(patchCellCount(geometry_, mask));
+  float* next = out.data();
+  forEachPatchRun(geometry_, mask, [&](std::size_t slot, int count) {
+    const float* from = dist_sq_.data() + slot;
+    for (int i = 0; i < count; ++i) next[i] = std::sqrt(from[i]);
+    next += count;
   });
   return out;
 }
@@ -45,10 +50,14 @@ Status MultiresEdt::importPatch(const grid::LevelOffsets& offsets, const ChangeM
   }
   if (after.offsets() != geometry_.offsets()) adoptGeometry(offsets);
   const float t = static_cast<float>(options_.truncation_m);
-  std::size_t k = 0;
-  forEachPatchCell(geometry_, mask, [&](int level, const Index3& cell) {
-    const float m = std::min(distances_m[k++], t);
-    dist_sq_[geometry_.levelIndex(level, cell)] = m * m;
+  const float* next = distances_m.data();
+  forEachPatchRun(geometry_, mask, [&](std::size_t slot, int count) {
+    float* to = dist_sq_.data() + slot;
+    for (int i = 0; i < count; ++i) {
+      const float m = std::min(next[i], t);
+      to[i] = m * m;
+    }
+    next += count;
   });
   initialised_ = false;  // the per-axis grids are not part of a patch
   return Status::ok();

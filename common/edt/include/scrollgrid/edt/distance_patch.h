@@ -6,34 +6,63 @@
 // level's window, x, then y, then z (z fastest). Both sides derive the order from the geometry after
 // the update and the mask, so the patch carries values only.
 
+#include <algorithm>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 
 #include "scrollgrid/edt/map_delta.h"
 #include "scrollgrid/grid/geometry.h"
 
 namespace scrollgrid::edt {
 
-// Calls f(level, cell) for every cell of the patch, in patch order. The mask must not be full and
-// must match the geometry (dims, coarse offset).
+// Calls f(level, box_lo, box_hi) for every flagged block and level, in patch order: the block's cells
+// of that level inside the level's window, [box_lo, box_hi) (possibly empty). The mask must not be
+// full and must match the geometry (dims, coarse offset).
 template <class F>
-void forEachPatchCell(const grid::Geometry& geometry, const ChangeMask& mask, F&& f) {
+void forEachPatchBox(const grid::Geometry& geometry, const ChangeMask& mask, F&& f) {
   const Index3& d = geometry.dims();
   const int coarsest = geometry.coarsestLevel();
-  for (int gx = 0; gx < d.x(); ++gx)
-    for (int gy = 0; gy < d.y(); ++gy)
-      for (int gz = 0; gz < d.z(); ++gz) {
-        if (mask.blocks[(static_cast<std::size_t>(gx) * d.y() + gy) * d.z() + gz] == 0) continue;
-        const Index3 block = mask.coarse_offset + Index3(gx, gy, gz);
-        for (int l = 0; l <= coarsest; ++l) {
-          const int n = 1 << (coarsest - l);
-          const Index3 first = grid::firstChildOf(block, coarsest - l);
-          const Index3 lo = first.cwiseMax(geometry.offset(l));
-          const Index3 hi = Index3(first.array() + n).cwiseMin(Index3(geometry.offset(l) + d));
-          for (int x = lo.x(); x < hi.x(); ++x)
-            for (int y = lo.y(); y < hi.y(); ++y)
-              for (int z = lo.z(); z < hi.z(); ++z) f(l, Index3(x, y, z));
+  const std::uint8_t* flags = mask.blocks.data();
+  const std::size_t n = mask.blocks.size(), yz = static_cast<std::size_t>(d.y()) * d.z();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i + 8 <= n) {  // most blocks are not flagged: skip them eight at a time
+      std::uint64_t word;
+      std::memcpy(&word, flags + i, sizeof word);
+      if (word == 0) {
+        i += 7;
+        continue;
+      }
+    }
+    if (flags[i] == 0) continue;
+    const Index3 g(static_cast<int>(i / yz), static_cast<int>(i / d.z() % d.y()),
+                   static_cast<int>(i % d.z()));
+    const Index3 block = mask.coarse_offset + g;
+    for (int l = 0; l <= coarsest; ++l) {
+      const int side = 1 << (coarsest - l);
+      const Index3 first = grid::firstChildOf(block, coarsest - l);
+      f(l, first.cwiseMax(geometry.offset(l)),
+        Index3(first.array() + side).cwiseMin(Index3(geometry.offset(l) + d)));
+    }
+  }
+}
+
+// Calls f(slot, count) for runs of consecutive cells of the patch, in patch order: the cells with
+// levelIndex slot .. slot + count - 1 (z runs, split where z wraps).
+template <class F>
+void forEachPatchRun(const grid::Geometry& geometry, const ChangeMask& mask, F&& f) {
+  const int dz = geometry.dims().z();
+  forEachPatchBox(geometry, mask, [&](int level, const Index3& lo, const Index3& hi) {
+    for (int x = lo.x(); x < hi.x(); ++x)
+      for (int y = lo.y(); y < hi.y(); ++y) {
+        const std::size_t row = geometry.levelIndex(level, Index3(x, y, 0));
+        for (int z = lo.z(); z < hi.z();) {
+          const int wz = z & (dz - 1), count = std::min(hi.z() - z, dz - wz);
+          f(row + static_cast<std::size_t>(wz), count);
+          z += count;
         }
       }
+  });
 }
 
 // The number of cells in the patch of mask on geometry.

@@ -10,7 +10,13 @@ export SCROLLGRID_RUN_DIR=$(mktemp -d /tmp/scrollgrid-it.XXXXXX)
 export SCROLLGRID_DOMAIN=$((201 + $$ % 30))
 conf=deploy/supervisord.conf
 ctl() { supervisorctl -c "$conf" "$@"; }
-fail() { echo "FAIL: $*"; cat "$out"; tail -n 30 "$SCROLLGRID_RUN_DIR"/*.log; exit 1; }
+fail() {
+  echo "FAIL: $*"
+  cat "$out"
+  grep -h "outcome" "$SCROLLGRID_RUN_DIR/sim.log" 2>/dev/null || true
+  tail -n 30 "$SCROLLGRID_RUN_DIR"/*.log
+  exit 1
+}
 
 out=$(mktemp /tmp/scrollgrid-it-out.XXXXXX)
 tools/pipeline.sh --no-build --side 24 --density 0.02 --seed 2 --velocity 1.0 > "$out" 2>&1 &
@@ -20,13 +26,13 @@ for _ in $(seq 60); do grep -q "flying" "$SCROLLGRID_RUN_DIR/sim.log" 2>/dev/nul
 grep -q "flying" "$SCROLLGRID_RUN_DIR/sim.log" || fail "the flight did not start"
 sleep 2  # the field and the plan settle before the first fault
 for svc in edt mapper planner; do
-  pid=$(ctl pid "$svc")
+  pid=$(ctl pid "$svc") || fail "no pid for $svc (the pipeline stopped: the flight ended?)"
   kill -9 "$pid"
   echo "killed $svc ($pid)"
   sleep 4
   [[ $(ctl pid "$svc") != "$pid" && $(ctl pid "$svc") != 0 ]] || fail "$svc was not restarted"
 done
-ctl stop planner
+ctl stop planner || fail "the planner did not stop (the pipeline stopped: the flight ended?)"
 ctl start planner_ewok || fail "the ewok planner did not start"
 echo "swapped to the ewok planner"
 wait "$launcher" || fail "tools/pipeline.sh failed"

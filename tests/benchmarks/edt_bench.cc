@@ -55,28 +55,43 @@ void BM_EdtBatch(benchmark::State& state, const std::string& key, bool sparse) {
   }
 }
 
-void BM_EdtIncremental(benchmark::State& state, const std::string& key, int threads) {
-  const auto& frames = test::forestFlightFrames();
-  occupancy::OccupancyGrid g = test::warmedForestGrid(key);
-  edt::MultiresEdt sut = makeEdt(g, true, true, threads);
-  (void)sut.computeBatch(g);
+// The flight replayed one camera frame at a time: next() scrolls the grid to the frame's pose and
+// integrates its disparity, and returns the delta; after the last frame the grid starts over from the
+// warmed state and restart() runs (the transform's batch).
+struct FlightReplay {
+  FlightReplay(const std::string& grid_key, occupancy::OccupancyGrid& g) : key(grid_key), grid(g) {}
+  const std::string& key;
+  occupancy::OccupancyGrid& grid;
   int k = kWarmupFrames;
-  long long vertices = 0, flips = 0, lines = 0;
-  std::array<double, 3> pass_ms{};
-  std::array<long long, 3> pass_vertices{};
   edt::MapDelta delta;
-  std::vector<double> frame_ms;  // per frame, for the tail: p50, p99 and max over all timed frames
-  for (auto _ : state) {
-    state.PauseTiming();
+  template <class Restart>
+  const edt::MapDelta& next(Restart&& restart) {
+    const auto& frames = test::forestFlightFrames();
     if (k == static_cast<int>(frames.size())) {
-      g = test::warmedForestGrid(key);
-      (void)sut.computeBatch(g);
+      grid = test::warmedForestGrid(key);
+      restart();
       k = kWarmupFrames;
     }
     const sim::CameraFrame& f = frames[k++];
     delta.clear();
-    delta.addScroll(g.scrollTo(f.body_position_m).value());
-    delta.addUpdate(g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value());
+    delta.addScroll(grid.scrollTo(f.body_position_m).value());
+    delta.addUpdate(grid.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value());
+    return delta;
+  }
+};
+
+void BM_EdtIncremental(benchmark::State& state, const std::string& key, int threads) {
+  occupancy::OccupancyGrid g = test::warmedForestGrid(key);
+  edt::MultiresEdt sut = makeEdt(g, true, true, threads);
+  (void)sut.computeBatch(g);
+  FlightReplay replay(key, g);
+  long long vertices = 0, flips = 0, lines = 0;
+  std::array<double, 3> pass_ms{};
+  std::array<long long, 3> pass_vertices{};
+  std::vector<double> frame_ms;  // per frame, for the tail: p50, p99 and max over all timed frames
+  for (auto _ : state) {
+    state.PauseTiming();
+    const edt::MapDelta& delta = replay.next([&] { (void)sut.computeBatch(g); });
     flips += static_cast<long long>(delta.changes.size());
     state.ResumeTiming();
     const auto t0 = std::chrono::steady_clock::now();
@@ -115,7 +130,6 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key, int thre
 // The distance patch of one frame's update, as the edt service sends it and the planner applies it:
 // exportPatch, then importPatch into a copy kept from patches since the batch.
 void BM_EdtPatch(benchmark::State& state, const std::string& key) {
-  const auto& frames = test::forestFlightFrames();
   occupancy::OccupancyGrid g = test::warmedForestGrid(key);
   edt::MultiresEdt sut = makeEdt(g, true);
   edt::MultiresEdt copy = makeEdt(g, false);
@@ -124,21 +138,11 @@ void BM_EdtPatch(benchmark::State& state, const std::string& key) {
     (void)copy.importState(sut.exportState());
   };
   restart();
-  int k = kWarmupFrames;
+  FlightReplay replay(key, g);
   long long cells = 0, blocks = 0;
-  edt::MapDelta delta;
   for (auto _ : state) {
     state.PauseTiming();
-    if (k == static_cast<int>(frames.size())) {
-      g = test::warmedForestGrid(key);
-      restart();
-      k = kWarmupFrames;
-    }
-    const sim::CameraFrame& f = frames[k++];
-    delta.clear();
-    delta.addScroll(g.scrollTo(f.body_position_m).value());
-    delta.addUpdate(g.integrateDisparity({f.disparity_px, f.camera, f.world_T_camera}).value());
-    const edt::ChangeMask mask = sut.update(g, delta).value();
+    const edt::ChangeMask mask = sut.update(g, replay.next(restart)).value();
     blocks += static_cast<long long>(mask.changedBlocks());
     state.ResumeTiming();
     const std::vector<float> patch = sut.exportPatch(mask);

@@ -152,7 +152,10 @@ int MultiresEdt::collectLines(Worker& wk, int pass, int gb, int gc) {
   };
   // Depth-first over the cross-section quadtree below the coarsest cell; children in Morton order.
   // wk.lines is sized for the largest group; a line copies its ancestors' cross parts from its parent.
-  bool packing = false;
+  // Packs (envelope passes only): in a group, level j has 2^(top - j) cells along c, so that cells
+  // W m .. W m + W - 1 (W = 4, or 2 when there are only two) hold consecutive wrapped slots (d_c is a
+  // power of two), adjacent in memory as c (z) is the fastest axis.
+  const bool packing = pass != 0 && top > 0;
   auto visit = [&](auto&& self, int parent, int j, int vb, int vc) -> void {
     const int me = count++;
     Line& line = wk.lines[me];
@@ -190,10 +193,6 @@ int MultiresEdt::collectLines(Worker& wk, int pass, int gb, int gc) {
     }
   };
   wk.packs.clear();
-  // Packs (envelope passes only): in a group, level j has 2^(top - j) cells along c, so that cells
-  // W m .. W m + W - 1 (W = 4, or 2 when there are only two) hold consecutive wrapped slots (d_c is a
-  // power of two), adjacent in memory as c (z) is the fastest axis.
-  packing = pass != 0 && top > 0;
   if (packing) std::fill(wk.pack_cell.begin(), wk.pack_cell.end(), -1);
   visit(visit, 0, top, gb, gc);
   if (!packing) return count;

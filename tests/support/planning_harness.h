@@ -21,6 +21,7 @@ struct FlightParams {
   Eigen::Vector3d start_m{0.0, 0.0, 1.0};
   Eigen::Vector3d goal_m{30.0, 0.0, 1.0};
   double speed_m_s = 1.5;         // of the straight-line reference
+  double reference_start_s = 0.0;  // when the reference leaves the start (< 0: the vehicle starts behind)
   double goal_tolerance_m = 0.5;  // REFERENCE.md success: within 0.5 m of the goal
   double robot_radius_m = 0.35;   // collision: true clearance below this
   double timeout_s = 0.0;         // 0: 3 * distance / speed + 10 s (REFERENCE.md, with the speed)
@@ -38,8 +39,12 @@ struct FlightResult {
   double flight_time_s = 0.0;
   int ticks = 0;
   int resets = 0;
-  std::array<int, 5> fallbacks{};  // per FallbackReason
-  int total_fallbacks() const { return fallbacks[1] + fallbacks[2] + fallbacks[3] + fallbacks[4]; }
+  std::array<int, planning::kNumFallbackReasons> fallbacks{};  // per FallbackReason
+  int total_fallbacks() const {
+    int n = 0;
+    for (std::size_t i = 1; i < fallbacks.size(); ++i) n += fallbacks[i];  // all but kNone
+    return n;
+  }
   planning::UniformBspline executed;    // the controller's spline: every committed control point
   planning::TrajectoryMetrics metrics;  // of the flown part, against the true geometry
   std::vector<double> tick_times_s;

@@ -96,9 +96,10 @@ bool RecedingHorizonPlanner::fieldIsStale(const DistanceField& field, double tim
   return std::abs(time_s - stamp) > options_.max_field_age_s;
 }
 
-ReferenceSample RecedingHorizonPlanner::endpointTarget(const GlobalReference& reference) const {
+ReferenceSample RecedingHorizonPlanner::endpointTarget(const GlobalReference& reference,
+                                                       EndpointTiming timing) const {
   const double t_end = window_.endTimeS();
-  if (options_.endpoint_timing == EndpointTiming::kTime) return reference.sample(t_end);
+  if (timing == EndpointTiming::kTime) return reference.sample(t_end);
   const double t1 = firstFreeSegmentStartS();
   const double tc = reference.closestTimeS(window_.evaluate(t1));
   return reference.sample(tc + (t_end - t1));
@@ -167,6 +168,39 @@ double RecedingHorizonPlanner::judgedClearanceM(const std::vector<double>& d) co
   return least;
 }
 
+FallbackReason RecedingHorizonPlanner::optimiseAndJudge(const SolveInput& in, TickReport* out) {
+  SolveOutput sol = solve(in);
+  out->optimizer_outcome = sol.outcome;
+  out->evaluations = sol.evaluations;
+  out->candidates = sol.candidates;
+  if (sol.outcome == OptimizerOutcome::kFailed || static_cast<int>(sol.x.size()) != cost_.numVariables()) {
+    return FallbackReason::kOptimizerFailed;
+  }
+  std::vector<Vector3> pts = cost_.windowPoints(sol.x.data());
+  // The safety checks: clearance, then the dynamic limits.
+  const std::vector<double> distances = checkedDistancesM(pts, in.field);
+  const double clearance = judgedClearanceM(distances);
+  double peak_v = 0.0, peak_a = 0.0;
+  for (const Vector3& v : checkedSamples(pts, 1)) peak_v = std::max(peak_v, v.norm());
+  for (const Vector3& a : checkedSamples(pts, 2)) peak_a = std::max(peak_a, a.norm());
+  out->planned_peak_speed_m_s = peak_v;
+  const double k = options_.limit_tolerance;
+  const CostParams& c = options_.cost;
+  const bool beyond_limits = k > 0.0 && ((c.max_velocity_m_s > 0.0 && peak_v > k * c.max_velocity_m_s) ||
+                                         (c.max_acceleration_m_s2 > 0.0 && peak_a > k * c.max_acceleration_m_s2));
+  if (clearance < options_.min_clearance_m && options_.brake_on_collision) return FallbackReason::kCollision;
+  if (beyond_limits && clearance >= options_.min_clearance_m && brakingIsClear(in.field)) {
+    // A clear plan beyond the limits is refused only where braking instead is clear too: a fast swerve
+    // around an obstacle is safer than braking into it.
+    return FallbackReason::kDynamicLimits;
+  }
+  out->collision_ignored = clearance < options_.min_clearance_m;
+  out->planned_min_clearance_m = lowest(distances);
+  window_.controlPoints() = std::move(pts);
+  out->cost = sol.cost;
+  return FallbackReason::kNone;
+}
+
 Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const DistanceField& field,
                                                 const GlobalReference& reference) {
   if (!std::isfinite(state.time_s)) return Status::invalid("tick: state time is not finite");
@@ -199,7 +233,7 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
 
   // 2. Checks and optimisation.
   cost_.setFixedPoints(std::span<const Vector3>(window_.controlPoints().data(), options_.num_fixed));
-  cost_.setEndpointTarget(endpointTarget(reference));
+  cost_.setEndpointTarget(endpointTarget(reference, options_.endpoint_timing));
   cost_.setField(&field);
   FallbackReason reason = FallbackReason::kNone;
   if (!state_ok) {
@@ -207,38 +241,19 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
   } else if (fieldIsStale(field, state.time_s)) {
     reason = FallbackReason::kStaleField;
   } else {
-    SolveOutput sol = solve(SolveInput{field, reference, state.time_s, started});
-    out.optimizer_outcome = sol.outcome;
-    out.evaluations = sol.evaluations;
-    out.candidates = sol.candidates;
-    if (sol.outcome == OptimizerOutcome::kFailed || static_cast<int>(sol.x.size()) != cost_.numVariables()) {
-      reason = FallbackReason::kOptimizerFailed;
-    } else {
-      std::vector<Vector3> pts = cost_.windowPoints(sol.x.data());
-      // 3. The safety checks: clearance, then the dynamic limits.
-      const std::vector<double> distances = checkedDistancesM(pts, field);
-      const double clearance = judgedClearanceM(distances);
-      double peak_v = 0.0, peak_a = 0.0;
-      for (const Vector3& v : checkedSamples(pts, 1)) peak_v = std::max(peak_v, v.norm());
-      for (const Vector3& a : checkedSamples(pts, 2)) peak_a = std::max(peak_a, a.norm());
-      out.planned_peak_speed_m_s = peak_v;
-      const double k = options_.limit_tolerance;
-      const CostParams& c = options_.cost;
-      const bool beyond_limits =
-          k > 0.0 && ((c.max_velocity_m_s > 0.0 && peak_v > k * c.max_velocity_m_s) ||
-                      (c.max_acceleration_m_s2 > 0.0 && peak_a > k * c.max_acceleration_m_s2));
-      if (clearance < options_.min_clearance_m && options_.brake_on_collision) {
-        reason = FallbackReason::kCollision;
-      } else if (beyond_limits && clearance >= options_.min_clearance_m && brakingIsClear(field)) {
-        // A clear plan beyond the limits is refused only where braking instead is clear too: a fast
-        // swerve around an obstacle is safer than braking into it.
-        reason = FallbackReason::kDynamicLimits;
-      } else {
-        out.collision_ignored = clearance < options_.min_clearance_m;
-        out.planned_min_clearance_m = lowest(distances);
-        window_.controlPoints() = std::move(pts);
-        out.cost = sol.cost;
-      }
+    // A plan refused for its dynamic limits is retried once towards the progress target
+    // (EndpointTiming::kProgress) when the clock's target is used: that target has run ahead of a
+    // vehicle that fell behind, and braking for it again at every tick would leave the vehicle
+    // hovering while the target runs away.
+    const SolveInput in{field, reference, state.time_s, started};
+    reason = optimiseAndJudge(in, &out);
+    if (reason == FallbackReason::kDynamicLimits && options_.endpoint_timing == EndpointTiming::kTime) {
+      cost_.setEndpointTarget(endpointTarget(reference, EndpointTiming::kProgress));
+      out.retried_for_limits = true;
+      const int evaluations = out.evaluations, candidates = out.candidates;
+      reason = optimiseAndJudge(in, &out);
+      out.evaluations += evaluations;
+      out.candidates += candidates;
     }
   }
   if (reason != FallbackReason::kNone) {

@@ -301,6 +301,43 @@ TEST_P(PlannerTest, PlanFarBeyondTheDynamicLimitsIsRefused) {
   EXPECT_FALSE(dynamic_cast<RecedingHorizonPlanner&>(*p).setLimitTolerance(0.5).isOk());
 }
 
+// A vehicle at rest 4.5 m behind the clock's target (the reference left 6 s ago at 0.75 m/s; v_max 1
+// m/s), as after a detour or a stop: plans that catch up overshoot 1.25 v_max. Refusing them and braking
+// lets the target run further ahead, so every later plan overshoots more and the vehicle never moves
+// (seen in forest flights at 1 m/s). Retried towards the progress target, it flies to the goal, and
+// every plan kept stays within the tolerance.
+TEST_P(PlannerTest, VehicleFarBehindTheClocksTargetStillFlies) {
+  std::unique_ptr<Planner> sut;
+  if (GetParam()) {
+    GuidedOptions o = deterministicGuided();
+    o.planner.cost.max_velocity_m_s = 1.0;
+    sut = std::make_unique<GuidedPlanner>(GuidedPlanner::create(o).value());
+  } else {
+    PlannerOptions o = PlannerOptions::ewok();
+    o.cost.max_velocity_m_s = 1.0;
+    sut = std::make_unique<EwokPlanner>(EwokPlanner::create(o).value());
+  }
+  test::FlightParams params;
+  params.speed_m_s = 0.75;
+  params.reference_start_s = -6.0;
+  params.goal_m = Vector3(20, 0, 1);
+  params.keep_reports = true;
+  const test::FlightResult f = test::fly(*sut, emptyWorld(), params);
+  EXPECT_TRUE(f.success()) << "stuck " << f.stuck << ", fallbacks " << f.total_fallbacks();
+  int refused = 0, retried = 0;
+  for (const TickReport& rep : f.reports) {
+    refused += rep.fallback == FallbackReason::kDynamicLimits ? 1 : 0;
+    retried += rep.retried_for_limits ? 1 : 0;
+    if (rep.fallback == FallbackReason::kNone) {
+      EXPECT_LE(rep.planned_peak_speed_m_s, 1.25 * 1.0 + 1e-9);
+    }
+  }
+  EXPECT_LE(refused, 2);
+  if (!GetParam()) {
+    EXPECT_GT(retried, 0);  // ewok's clock target; the guided planner's is the progress one
+  }
+}
+
 // A vehicle hovering inside the clearance margin (0.25 m from a wall behind it, the margin 0.35 m) is not
 // stuck braking forever: a plan that moves away, never closer than where it starts, is an escape.
 TEST_P(PlannerTest, VehicleInsideTheMarginEscapes) {

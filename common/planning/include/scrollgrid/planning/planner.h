@@ -15,6 +15,7 @@
 //      of the last point, as ewok does. A tick more than dt/2 early only replans.
 
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string_view>
@@ -45,6 +46,8 @@ enum class FallbackReason : std::uint8_t {
   kInvalidState,     // non-finite position or velocity
   kDynamicLimits,    // the optimised plan exceeds limit_tolerance times the velocity or acceleration limit
 };
+inline constexpr std::size_t kNumFallbackReasons = 6;  // counters indexed by FallbackReason
+static_assert(static_cast<std::size_t>(FallbackReason::kDynamicLimits) + 1 == kNumFallbackReasons);
 const char* fallbackReasonName(FallbackReason reason);
 
 // Where the endpoint term's reference sample is taken.
@@ -98,6 +101,7 @@ struct TickReport {
   double planned_min_clearance_m = 0.0;  // over the checked span of the plan that was kept
   double planned_peak_speed_m_s = 0.0;   // of the optimised plan over the checked span (0 without one)
   double solve_time_s = 0.0;
+  bool retried_for_limits = false;  // refused for its limits, optimised again towards the progress target
 
   bool braking() const { return fallback != FallbackReason::kNone; }
 };
@@ -179,7 +183,9 @@ class RecedingHorizonPlanner : public Planner {
   void initialiseFrom(const VehicleState& state);
   void commitFirstFree(std::vector<Vector3>* committed);
   bool fieldIsStale(const DistanceField& field, double time_s) const;
-  ReferenceSample endpointTarget(const GlobalReference& reference) const;
+  ReferenceSample endpointTarget(const GlobalReference& reference, EndpointTiming timing) const;
+  // Optimises (solve) and applies the safety checks; a plan that passes them replaces the free points.
+  FallbackReason optimiseAndJudge(const SolveInput& in, TickReport* out);
 
   bool initialised_ = false;
   double last_time_s_ = 0.0;

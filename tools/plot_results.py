@@ -129,7 +129,10 @@ def plot_trials(directory, figdir):
     ax.set_xticklabels(["%g" % v for v in velocities])
     ax.set_xlabel("max velocity [m/s]")
     ax.set_ylabel("integral of squared jerk [m^2/s^5]")
-    ax.set_yscale("log")
+    if any(r["success"] == "1" for r in runs):
+        ax.set_yscale("log")
+    else:
+        ax.text(0.5, 0.5, "no successful run", transform=ax.transAxes, ha="center")
     ax.grid(alpha=0.3, axis="y")
     ax.legend()
     ax.set_title("Smoothness of successful runs")
@@ -137,24 +140,38 @@ def plot_trials(directory, figdir):
     plt.close(fig)
 
     # Fig. 5.5-5.8: paths of up to 25 successful runs in the forest with the most successes, per map.
-    paths = defaultdict(list)
-    for p in read_csv(os.path.join(directory, "paths.csv")):
-        paths[int(p["run"])].append((float(p["x_m"]), float(p["y_m"]), float(p["z_m"])))
+    chosen = {}  # map -> (forest, runs)
     for m in maps:
         ok = [r for r in runs if r["map"] == m and r["success"] == "1"]
-        fig, ax = plt.subplots(figsize=(8, 7))
         if ok:
             count = defaultdict(int)
             for r in ok:
                 count[r["forest"]] += 1
             forest = max(count, key=lambda f: (count[f], -int(f)))
+            chosen[m] = (forest, [r for r in ok if r["forest"] == forest][:25])
+    paths_file = os.path.join(directory, "paths.csv")
+    if not os.path.exists(paths_file):
+        print("no %s: the path figures are left out" % paths_file)
+        print("wrote %s/{success,jerk}.png" % figdir)
+        return
+    wanted = {int(r["run"]) for _, rs in chosen.values() for r in rs}
+    paths = defaultdict(list)
+    with open(paths_file, newline="") as f:  # streamed: a full campaign's file holds millions of rows
+        reader = csv.reader(f)
+        next(reader)
+        for row in reader:
+            if int(row[0]) in wanted:
+                paths[int(row[0])].append((float(row[1]), float(row[2]), float(row[3]), float(row[4])))
+    for m in maps:
+        fig, ax = plt.subplots(figsize=(8, 7))
+        if m in chosen:
+            forest, rs = chosen[m]
             trees = read_csv(os.path.join(directory, "forests", "forest_%s.csv" % forest))
             draw_trees(ax, trees, 1.0)
-            chosen = [r for r in ok if r["forest"] == forest][:25]
-            for r in chosen:
-                pts = paths[int(r["run"])]
-                ax.plot([p[0] for p in pts], [p[1] for p in pts], lw=1.0, alpha=0.8)
-            ax.set_title("%s: %d successful runs in forest %s" % (m, len(chosen), forest))
+            for r in rs:
+                pts = sorted(paths[int(r["run"])])  # by time
+                ax.plot([p[1] for p in pts], [p[2] for p in pts], lw=1.0, alpha=0.8)
+            ax.set_title("%s: %d successful runs in forest %s" % (m, len(rs), forest))
         else:
             ax.set_title("%s: no successful run" % m)
         ax.set_aspect("equal")

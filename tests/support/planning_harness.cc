@@ -27,7 +27,8 @@ FlightResult runFlight(planning::Planner& planner, FieldFor&& field_for, const p
   FlightResult out;
   const double t0 = 0.0;
   const planning::LineReference reference =
-      planning::LineReference::create(params.start_m, params.goal_m, params.speed_m_s, params.reference_start_s)
+      planning::LineReference::create(params.start_m, params.goal_m, params.speed_m_s,
+                                      params.reference_start_s)
           .value();
   const double timeout = timeoutOf(params);
   planning::CommittedTrajectory executed;

@@ -20,11 +20,11 @@ namespace scrollgrid::test {
 struct FlightParams {
   Eigen::Vector3d start_m{0.0, 0.0, 1.0};
   Eigen::Vector3d goal_m{30.0, 0.0, 1.0};
-  double speed_m_s = 1.5;         // of the straight-line reference
+  double speed_m_s = 1.5;          // of the straight-line reference
   double reference_start_s = 0.0;  // when the reference leaves the start (< 0: the vehicle starts behind)
-  double goal_tolerance_m = 0.5;  // REFERENCE.md success: within 0.5 m of the goal
-  double robot_radius_m = 0.35;   // collision: true clearance below this
-  double timeout_s = 0.0;         // 0: 3 * distance / speed + 10 s (REFERENCE.md, with the speed)
+  double goal_tolerance_m = 0.5;   // REFERENCE.md success: within 0.5 m of the goal
+  double robot_radius_m = 0.35;    // collision: true clearance below this
+  double timeout_s = 0.0;          // 0: 3 * distance / speed + 10 s (REFERENCE.md, with the speed)
   Eigen::Vector3d map_half_extent_m{std::numeric_limits<double>::infinity(),
                                     std::numeric_limits<double>::infinity(),
                                     std::numeric_limits<double>::infinity()};  // the planner's map window

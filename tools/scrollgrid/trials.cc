@@ -1,6 +1,7 @@
 // `scrollgrid trials`: the planning campaign of thesis 5.4 (Table 5.3, Fig. 5.3-5.8), every map x velocity
 // x forest x trial in parallel with a progress bar; writes runs.csv, paths.csv, forests/ and
-// summary.json into --out (trials.h), then prints the summary per map and velocity.
+// summary.json into --out (trials.h), then prints the summary per map and velocity. Runs are written as
+// they finish, so an interrupted campaign goes on with --resume.
 // tools/plot_trials.py turns the directory into the figures.
 
 #include "scrollgrid/flight/trials.h"
@@ -22,6 +23,7 @@ struct TrialsOptions {
   flight::TrialsConfig config;
   std::string camera = "noisy";
   std::string out = "results/trials";
+  bool resume = false;
 };
 
 std::string clock(double s) {
@@ -39,7 +41,7 @@ int runTrialsCommand(TrialsOptions& o) {
   }
   o.config.flight.camera.mode = mode.value();
   if (Status s = o.config.validate(); !s) {
-    std::fprintf(stderr, "trials: %s\n", s.message().c_str());
+    std::fprintf(stderr, "%s\n", s.message().c_str());
     return 2;
   }
   const flight::TrialsConfig& c = o.config;
@@ -49,13 +51,25 @@ int runTrialsCommand(TrialsOptions& o) {
                "%d jobs\n",
                total, c.maps.size(), c.velocities_m_s.size(), c.forests, c.trials, o.camera.c_str(),
                c.flight.planner.c_str(), c.jobs);
+  Result<std::unique_ptr<flight::TrialsJournal>> journal = flight::TrialsJournal::open(o.out, c, o.resume);
+  if (!journal) {
+    std::fprintf(stderr, "%s\n", journal.status().message().c_str());
+    return 1;
+  }
+  const int resumed = static_cast<int>(journal.value()->resumed().size());
+  int successes = 0;
+  for (const auto& [index, run] : journal.value()->resumed()) successes += run.result.success() ? 1 : 0;
+  if (o.resume) {
+    std::fprintf(stderr, "trials: resuming %s: %d of %d runs done, %d successes\n", o.out.c_str(), resumed,
+                 total, successes);
+  }
   const bool tty = isatty(fileno(stderr)) != 0;
   const auto started = std::chrono::steady_clock::now();
-  int successes = 0;
   const auto progress = [&](int done, int all, const flight::TrialRun& run) {
     successes += run.result.success() ? 1 : 0;
     const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-    const double eta = done > 0 ? elapsed * (all - done) / done : 0.0;
+    const int flown = done - resumed;  // in this invocation: what the rate is measured on
+    const double eta = flown > 0 ? elapsed * (all - done) / flown : 0.0;
     constexpr int kWidth = 30;
     const int filled = kWidth * done / all;
     if (tty || done == all || done % std::max(1, all / 20) == 0) {
@@ -64,13 +78,14 @@ int runTrialsCommand(TrialsOptions& o) {
                    successes, clock(elapsed).c_str(), clock(eta).c_str(), tty && done < all ? "" : "\n");
     }
   };
-  Result<std::vector<flight::TrialRun>> runs = flight::runTrials(c, progress);
+  Result<std::vector<flight::TrialRun>> runs = flight::runTrials(c, progress, journal.value().get());
   if (!runs) {
-    std::fprintf(stderr, "\ntrials: %s\n", runs.status().message().c_str());
+    std::fprintf(stderr, "\n%s\n(the finished runs are kept in %s: add --resume to go on)\n",
+                 runs.status().message().c_str(), o.out.c_str());
     return 1;
   }
-  if (Status s = flight::writeTrials(o.out, c, runs.value()); !s) {
-    std::fprintf(stderr, "trials: %s\n", s.message().c_str());
+  if (Status s = journal.value()->finish(); !s) {
+    std::fprintf(stderr, "%s\n", s.message().c_str());
     return 1;
   }
   std::printf(
@@ -128,6 +143,9 @@ void addTrialsCommand(CLI::App& app, std::function<int()>* run) {
       ->check(CLI::Range(1, 256));
   cmd->add_flag("--delay-plans", c.flight.delay_plans, "Commit each plan after its measured compute time");
   cmd->add_option("--out", o.out, "Output directory")->capture_default_str();
+  cmd->add_flag(
+      "--resume", o.resume,
+      "Go on with the campaign in --out (runs are written as they finish) instead of starting afresh");
   cmd->callback([run] { *run = [] { return runTrialsCommand(o); }; });
 }
 

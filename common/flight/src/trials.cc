@@ -1,8 +1,10 @@
 #include "scrollgrid/flight/trials.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -55,6 +57,134 @@ std::string summaryJson(const MapSummary& s) {
   return o.str();
 }
 
+constexpr const char* kRunsHeader =
+    "run,map,velocity_m_s,forest,trial,forest_seed,mission_seed,outcome,success,time_s,path_length_m,"
+    "squared_jerk_m2_s5,min_clearance_m,min_tree_clearance_m,ticks,fallback_ticks,resets,scroll_ms,"
+    "occupancy_ms,edt_ms,plan_ms,start_x_m,start_y_m,goal_x_m,goal_y_m,passage";
+constexpr const char* kPathsHeader = "run,time_s,x_m,y_m,z_m";
+
+// What makes two invocations the same campaign (campaign.txt): everything that decides a run's result
+// or the set of runs.
+std::string campaignText(const TrialsConfig& c) {
+  std::ostringstream o;
+  o << "maps";
+  for (const std::string& m : c.maps) o << ' ' << m;
+  o << "\nvelocities_m_s";
+  for (double v : c.velocities_m_s) o << ' ' << velocityKey(v);
+  const FlightConfig& f = c.flight;
+  o << "\nforests " << c.forests << "\ntrials " << c.trials << "\ndensity_per_m2 "
+    << jsonNumber(c.density_per_m2) << "\nseed " << c.seed << "\ncamera " << sim::toString(f.camera.mode)
+    << "\nplanner " << f.planner << "\ncamera_rate_hz " << jsonNumber(f.camera_rate_hz) << "\nplan_rate_hz "
+    << jsonNumber(f.plan_rate_hz) << "\nreference_speed_fraction " << jsonNumber(f.reference_speed_fraction)
+    << "\ndelay_plans " << (f.delay_plans ? 1 : 0) << "\nrobot_radius_m "
+    << jsonNumber(f.monitor.robot_radius_m) << "\n";
+  return o.str();
+}
+
+// The campaign's runs in their fixed order, seeds set, not flown.
+std::vector<TrialRun> plannedRuns(const TrialsConfig& config) {
+  std::vector<TrialRun> runs;
+  for (const std::string& map : config.maps) {
+    for (double v : config.velocities_m_s) {
+      for (int f = 0; f < config.forests; ++f) {
+        for (int t = 0; t < config.trials; ++t) {
+          TrialRun r;
+          r.map = map;
+          r.velocity_m_s = v;
+          r.forest = f;
+          r.trial = t;
+          r.forest_seed = mix(config.seed ^ mix(static_cast<std::uint64_t>(f)));
+          r.mission_seed = mix(r.forest_seed ^ mix(static_cast<std::uint64_t>(t) + 1000003ull));
+          runs.push_back(std::move(r));
+        }
+      }
+    }
+  }
+  return runs;
+}
+
+// The columns of runs.csv that name a run (map to mission_seed), as written.
+std::string runKey(std::size_t index, const TrialRun& r) {
+  char line[512];
+  std::snprintf(line, sizeof line, "%zu,%s,%g,%d,%d,%llu,%llu", index, r.map.c_str(), r.velocity_m_s,
+                r.forest, r.trial, static_cast<unsigned long long>(r.forest_seed),
+                static_cast<unsigned long long>(r.mission_seed));
+  return line;
+}
+
+std::string runRow(std::size_t index, const TrialRun& r, bool passage) {
+  const FlightResult& f = r.result;
+  char line[1024];
+  std::snprintf(line, sizeof line,
+                ",%s,%d,%.3f,%.3f,%.4f,%.4f,%.4f,%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f,%.3f,%d\n",
+                std::string(sim::toString(f.run.outcome)).c_str(), f.success() ? 1 : 0, f.run.outcome_time_s,
+                f.run.path_length_m, f.squared_jerk_m2_s5, f.run.min_clearance_m, f.run.min_tree_clearance_m,
+                f.ticks, f.fallback_ticks, f.resets, f.times.scroll_ms, f.times.occupancy_ms, f.times.edt_ms,
+                f.times.plan_ms, f.mission.start_m.x(), f.mission.start_m.y(), f.mission.goal_m.x(),
+                f.mission.goal_m.y(), passage ? 1 : 0);
+  return runKey(index, r) + line;
+}
+
+// Positions at 4 Hz.
+std::string pathRows(std::size_t index, const TrialRun& r, double camera_rate_hz) {
+  std::string out;
+  const FlightResult& f = r.result;
+  const double frame_period_s = 1.0 / camera_rate_hz;
+  const std::size_t every = std::max<std::size_t>(1, static_cast<std::size_t>(camera_rate_hz / 4.0));
+  char line[160];
+  for (std::size_t k = 0; k < f.path_m.size(); k += every) {
+    std::snprintf(line, sizeof line, "%zu,%.2f,%.3f,%.3f,%.3f\n", index, k * frame_period_s, f.path_m[k].x(),
+                  f.path_m[k].y(), f.path_m[k].z());
+    out += line;
+  }
+  return out;
+}
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  for (std::size_t comma; (comma = line.find(',', start)) != std::string::npos; start = comma + 1) {
+    out.push_back(line.substr(start, comma - start));
+  }
+  out.push_back(line.substr(start));
+  return out;
+}
+
+// The complete lines of a file (a last line without its newline was cut short and is left out).
+std::vector<std::string> completeLines(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  const std::string all = text.str();
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  for (std::size_t nl; (nl = all.find('\n', start)) != std::string::npos; start = nl + 1) {
+    lines.push_back(all.substr(start, nl - start));
+  }
+  return lines;
+}
+
+// Leading run index of a CSV line, or -1.
+long long leadingIndex(const std::string& line) {
+  long long v = 0;
+  std::size_t i = 0;
+  for (; i < line.size() && line[i] >= '0' && line[i] <= '9'; ++i) v = v * 10 + (line[i] - '0');
+  return i > 0 && i < line.size() && line[i] == ',' ? v : -1;
+}
+
+Status replaceFile(const std::filesystem::path& path, const std::string& content) {
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << content;
+    if (!out.flush()) return Status::invalid("trials: cannot write " + tmp.string());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) return Status::invalid("trials: cannot replace " + path.string() + ": " + ec.message());
+  return Status::ok();
+}
+
 }  // namespace
 
 Status TrialsConfig::validate() const {
@@ -100,33 +230,27 @@ MapSummary summarise(const std::vector<const TrialRun*>& runs) {
   return s;
 }
 
-Result<std::vector<TrialRun>> runTrials(const TrialsConfig& config, const TrialsProgress& progress) {
+Result<std::vector<TrialRun>> runTrials(const TrialsConfig& config, const TrialsProgress& progress,
+                                        TrialsJournal* journal) {
   if (Status s = config.validate(); !s) return s;
-  std::vector<TrialRun> runs;
-  for (const std::string& map : config.maps) {
-    for (double v : config.velocities_m_s) {
-      for (int f = 0; f < config.forests; ++f) {
-        for (int t = 0; t < config.trials; ++t) {
-          TrialRun r;
-          r.map = map;
-          r.velocity_m_s = v;
-          r.forest = f;
-          r.trial = t;
-          r.forest_seed = mix(config.seed ^ mix(static_cast<std::uint64_t>(f)));
-          r.mission_seed = mix(r.forest_seed ^ mix(static_cast<std::uint64_t>(t) + 1000003ull));
-          runs.push_back(std::move(r));
-        }
-      }
+  std::vector<TrialRun> runs = plannedRuns(config);
+  std::vector<std::size_t> to_fly;
+  int done = 0;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (journal != nullptr && journal->resumed().count(i)) {
+      runs[i] = journal->resumed().at(i);
+      ++done;
+    } else {
+      to_fly.push_back(i);
     }
   }
 
   std::atomic<std::size_t> next{0};
   std::mutex mutex;
-  int done = 0;
   Status failure;
   const auto worker = [&] {
-    for (std::size_t i = next++; i < runs.size(); i = next++) {
-      TrialRun& r = runs[i];
+    for (std::size_t n = next++; n < to_fly.size(); n = next++) {
+      TrialRun& r = runs[to_fly[n]];
       FlightConfig fc = config.flight;
       fc.map = r.map;
       fc.max_velocity_m_s = r.velocity_m_s;
@@ -135,94 +259,215 @@ Result<std::vector<TrialRun>> runTrials(const TrialsConfig& config, const Trials
       fc.mission.seed = r.mission_seed;
       fc.camera.seed = mix(r.mission_seed ^ 0x5EEDull);
       Result<FlightResult> flown = fly(fc);
+      Status appended = Status::ok();
+      if (flown) {
+        r.result = std::move(flown).value();
+        if (journal != nullptr) {
+          appended = journal->append(to_fly[n], r);
+          // The journal holds the path; the campaign's summary needs the outcome and jerk only.
+          r.result.path_m = {};
+          r.result.extents = {};
+          r.result.tick_log = {};
+        }
+      }
       std::lock_guard<std::mutex> lock(mutex);
-      if (!flown) {
+      if (!flown || !appended) {
         if (failure.isOk()) {
           failure = Status::invalid("trials: map " + r.map + ", forest " + std::to_string(r.forest) +
-                                    ", trial " + std::to_string(r.trial) + ": " + flown.status().message());
+                                    ", trial " + std::to_string(r.trial) + ": " +
+                                    (flown ? appended.message() : flown.status().message()));
         }
-        next = runs.size();
+        next = to_fly.size();
         return;
       }
-      r.result = std::move(flown).value();
       ++done;
       if (progress) progress(done, static_cast<int>(runs.size()), r);
     }
   };
   std::vector<std::thread> pool;
-  const int jobs = std::min<int>(config.jobs, static_cast<int>(runs.size()));
+  const int jobs = std::min<int>(config.jobs, static_cast<int>(to_fly.size()));
   for (int j = 0; j < jobs; ++j) pool.emplace_back(worker);
   for (std::thread& th : pool) th.join();
   if (!failure) return failure;
   return runs;
 }
 
-Status writeTrials(const std::string& dir, const TrialsConfig& config, const std::vector<TrialRun>& runs) {
+Result<std::unique_ptr<TrialsJournal>> TrialsJournal::open(const std::string& dir, const TrialsConfig& config,
+                                                           bool resume) {
   namespace fs = std::filesystem;
+  if (Status s = config.validate(); !s) return s;
   std::error_code ec;
   fs::create_directories(fs::path(dir) / "forests", ec);
   if (ec) return Status::invalid("trials: cannot create " + dir + ": " + ec.message());
+  std::unique_ptr<TrialsJournal> j(new TrialsJournal(dir, config));
+  const fs::path campaign = fs::path(dir) / "campaign.txt";
+  const std::string text = campaignText(config);
+  if (resume && fs::exists(fs::path(dir) / "runs.csv")) {
+    std::ifstream in(campaign);
+    std::ostringstream had;
+    had << in.rdbuf();
+    if (had.str() != text) {
+      return Status::invalid("trials: " + dir + " holds another campaign (" + campaign.string() +
+                             "); resume it with the options it was started with, or use another --out");
+    }
+    if (Status s = j->readBack(plannedRuns(config).size()); !s) return s;
+  } else {
+    if (Status s = replaceFile(fs::path(dir) / "runs.csv", std::string(kRunsHeader) + "\n"); !s) return s;
+    if (Status s = replaceFile(fs::path(dir) / "paths.csv", std::string(kPathsHeader) + "\n"); !s) return s;
+    if (Status s = replaceFile(campaign, text); !s) return s;
+  }
+  j->runs_csv_.open(fs::path(dir) / "runs.csv", std::ios::binary | std::ios::app);
+  j->paths_csv_.open(fs::path(dir) / "paths.csv", std::ios::binary | std::ios::app);
+  if (!j->runs_csv_ || !j->paths_csv_) return Status::invalid("trials: cannot append to the files in " + dir);
+  return j;
+}
 
-  // The forests, and per line whether any vehicle could fly it within the planner's band of heights
-  // (sim::hasPassage: `no` is certain), which tells impossible lines from planner failures.
-  std::map<int, sim::Forest> forests;
+Status TrialsJournal::readBack(std::size_t expected_runs) {
+  namespace fs = std::filesystem;
+  const std::vector<TrialRun> planned = plannedRuns(config_);
+  const fs::path runs_path = fs::path(dir_) / "runs.csv";
+  const std::vector<std::string> lines = completeLines(runs_path);
+  if (lines.empty() || lines[0] != kRunsHeader) {
+    return Status::invalid("trials: " + runs_path.string() + " does not start with the runs header");
+  }
+  const std::size_t columns = splitCsv(kRunsHeader).size();
+  std::string kept = std::string(kRunsHeader) + "\n";
+  for (std::size_t n = 1; n < lines.size(); ++n) {
+    const std::vector<std::string> f = splitCsv(lines[n]);
+    const long long index = leadingIndex(lines[n]);
+    if (f.size() != columns || index < 0 || static_cast<std::size_t>(index) >= expected_runs) {
+      return Status::invalid("trials: " + runs_path.string() + " line " + std::to_string(n + 1) +
+                             " is not a run of this campaign");
+    }
+    const TrialRun& want = planned[static_cast<std::size_t>(index)];
+    if (lines[n].rfind(runKey(static_cast<std::size_t>(index), want) + ",", 0) != 0) {
+      return Status::invalid("trials: " + runs_path.string() + " line " + std::to_string(n + 1) +
+                             " names another run than run " + std::to_string(index) + " of this campaign");
+    }
+    if (resumed_.count(static_cast<std::size_t>(index))) continue;  // a duplicate: the first one stands
+    TrialRun r = want;
+    r.resumed = true;
+    bool known = false;
+    for (sim::RunOutcome o :
+         {sim::RunOutcome::kSuccess, sim::RunOutcome::kCollision, sim::RunOutcome::kTimeout}) {
+      if (f[7] == sim::toString(o)) {
+        r.result.run.outcome = o;
+        known = true;
+      }
+    }
+    char* end = nullptr;
+    r.result.squared_jerk_m2_s5 = std::strtod(f[11].c_str(), &end);
+    if (!known || end == f[11].c_str() || (f.back() != "0" && f.back() != "1")) {
+      return Status::invalid("trials: " + runs_path.string() + " line " + std::to_string(n + 1) +
+                             " has a bad outcome, jerk or passage");
+    }
+    passage_[{r.forest, r.trial}] = f.back() == "1";
+    resumed_.emplace(static_cast<std::size_t>(index), std::move(r));
+    kept += lines[n] + "\n";
+  }
+  if (Status s = replaceFile(runs_path, kept); !s) return s;
+
+  // Path rows of runs that have no row (cut off between the two writes) go; they are flown again.
+  const fs::path paths_path = fs::path(dir_) / "paths.csv";
+  std::ifstream in(paths_path, std::ios::binary);
+  const fs::path tmp = paths_path.string() + ".tmp";
+  std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+  out << kPathsHeader << "\n";
+  std::string line;
+  while (std::getline(in, line)) {
+    if (in.eof()) break;  // no newline: cut short
+    const long long index = leadingIndex(line);
+    if (index >= 0 && resumed_.count(static_cast<std::size_t>(index))) out << line << "\n";
+  }
+  if (!out.flush()) return Status::invalid("trials: cannot write " + tmp.string());
+  out.close();
+  std::error_code ec;
+  fs::rename(tmp, paths_path, ec);
+  if (ec) return Status::invalid("trials: cannot replace " + paths_path.string() + ": " + ec.message());
+  return Status::ok();
+}
+
+Result<bool> TrialsJournal::passageOf(const TrialRun& r) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (auto it = passage_.find({r.forest, r.trial}); it != passage_.end()) return it->second;
+  }
+  // Whether any vehicle could fly the line within the planner's band of heights (sim::hasPassage: `no`
+  // is certain), which tells impossible lines from planner failures.
+  sim::ForestParams fp = config_.flight.forest;
+  fp.density_per_m2 = config_.density_per_m2;
+  fp.seed = r.forest_seed;
+  Result<sim::Forest> forest = sim::Forest::generate(fp);
+  if (!forest) return forest.status();
+  sim::PassageParams pp;
+  pp.radius_m = config_.flight.monitor.robot_radius_m;
+  pp.z_lo_m = pp.radius_m;
+  pp.z_hi_m = r.result.mission.start_m.z() + planning::SearchOptions{}.vertical_margin_m;
+  Result<bool> p = sim::hasPassage(forest.value(), r.result.mission, pp);
+  if (!p) return p.status();
+  std::lock_guard<std::mutex> lock(mutex_);
+  passage_[{r.forest, r.trial}] = p.value();
+  return p.value();
+}
+
+Status TrialsJournal::append(std::size_t index, const TrialRun& run) {
+  Result<bool> passage = passageOf(run);
+  if (!passage) return passage.status();
+  const std::string paths = pathRows(index, run, config_.flight.camera_rate_hz);
+  const std::string row = runRow(index, run, passage.value());
+  std::lock_guard<std::mutex> lock(mutex_);
+  // The path first: a kill between the two leaves path rows without a run row, which resuming drops.
+  paths_csv_ << paths;
+  paths_csv_.flush();
+  runs_csv_ << row;
+  runs_csv_.flush();
+  if (!paths_csv_ || !runs_csv_) return Status::invalid("trials: writing into " + dir_ + " failed");
+  return Status::ok();
+}
+
+Status TrialsJournal::finish() {
+  namespace fs = std::filesystem;
+  const std::string& dir = dir_;
+  const TrialsConfig& config = config_;
+  std::lock_guard<std::mutex> lock(mutex_);
+  runs_csv_.close();
+  paths_csv_.close();
+  // runs.csv in run order (rows were appended as runs finished); the summary is over its values, so a
+  // resumed campaign's equals an uninterrupted one's.
+  const fs::path runs_path = fs::path(dir) / "runs.csv";
+  std::vector<std::string> lines = completeLines(runs_path);
+  if (lines.empty()) return Status::invalid("trials: " + runs_path.string() + " is empty");
+  std::stable_sort(lines.begin() + 1, lines.end(), [](const std::string& a, const std::string& b) {
+    return leadingIndex(a) < leadingIndex(b);
+  });
+  const std::vector<TrialRun> planned = plannedRuns(config);
+  if (lines.size() - 1 != planned.size()) {
+    return Status::invalid("trials: " + runs_path.string() + " has " + std::to_string(lines.size() - 1) +
+                           " of the campaign's " + std::to_string(planned.size()) + " runs");
+  }
+  std::string sorted;
+  std::vector<TrialRun> runs;
+  for (std::size_t n = 0; n < lines.size(); ++n) {
+    sorted += lines[n] + "\n";
+    if (n == 0) continue;
+    const std::vector<std::string> f = splitCsv(lines[n]);
+    TrialRun r = planned[n - 1];
+    r.result.run.outcome = f[8] == "1" ? sim::RunOutcome::kSuccess : sim::RunOutcome::kCollision;
+    r.result.squared_jerk_m2_s5 = std::strtod(f[11].c_str(), nullptr);
+    runs.push_back(std::move(r));
+  }
+  if (Status s = replaceFile(runs_path, sorted); !s) return s;
+
+  std::set<int> forests;
   for (const TrialRun& r : runs) {
-    if (forests.count(r.forest)) continue;
+    if (!forests.insert(r.forest).second) continue;
     sim::ForestParams fp = config.flight.forest;
     fp.density_per_m2 = config.density_per_m2;
     fp.seed = r.forest_seed;
     Result<sim::Forest> forest = sim::Forest::generate(fp);
     if (!forest) return forest.status();
-    forests.emplace(r.forest, std::move(forest).value());
-  }
-  std::map<std::pair<int, int>, bool> passage;
-  for (const TrialRun& r : runs) {
-    if (passage.count({r.forest, r.trial})) continue;
-    sim::PassageParams pp;
-    pp.radius_m = config.flight.monitor.robot_radius_m;
-    pp.z_lo_m = pp.radius_m;
-    pp.z_hi_m = r.result.mission.start_m.z() + planning::SearchOptions{}.vertical_margin_m;
-    Result<bool> p = sim::hasPassage(forests.at(r.forest), r.result.mission, pp);
-    if (!p) return p.status();
-    passage[{r.forest, r.trial}] = p.value();
-  }
-
-  std::ofstream csv(fs::path(dir) / "runs.csv");
-  std::ofstream paths(fs::path(dir) / "paths.csv");
-  if (!csv || !paths) return Status::invalid("trials: cannot write into " + dir);
-  csv << "run,map,velocity_m_s,forest,trial,forest_seed,mission_seed,outcome,success,time_s,path_length_m,"
-         "squared_jerk_m2_s5,min_clearance_m,min_tree_clearance_m,ticks,fallback_ticks,resets,scroll_ms,"
-         "occupancy_ms,edt_ms,plan_ms,start_x_m,start_y_m,goal_x_m,goal_y_m,passage\n";
-  paths << "run,time_s,x_m,y_m,z_m\n";
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    const TrialRun& r = runs[i];
-    const FlightResult& f = r.result;
-    char line[1024];
-    std::snprintf(
-        line, sizeof line,
-        "%zu,%s,%g,%d,%d,%llu,%llu,%s,%d,%.3f,%.3f,%.4f,%.4f,%.4f,%d,%d,%d,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,"
-        "%.3f,%.3f,%d\n",
-        i, r.map.c_str(), r.velocity_m_s, r.forest, r.trial, static_cast<unsigned long long>(r.forest_seed),
-        static_cast<unsigned long long>(r.mission_seed), std::string(sim::toString(f.run.outcome)).c_str(),
-        f.success() ? 1 : 0, f.run.outcome_time_s, f.run.path_length_m, f.squared_jerk_m2_s5,
-        f.run.min_clearance_m, f.run.min_tree_clearance_m, f.ticks, f.fallback_ticks, f.resets,
-        f.times.scroll_ms, f.times.occupancy_ms, f.times.edt_ms, f.times.plan_ms, f.mission.start_m.x(),
-        f.mission.start_m.y(), f.mission.goal_m.x(), f.mission.goal_m.y(),
-        passage.at({r.forest, r.trial}) ? 1 : 0);
-    csv << line;
-    const double frame_period_s = 1.0 / config.flight.camera_rate_hz;
-    const std::size_t every =
-        std::max<std::size_t>(1, static_cast<std::size_t>(config.flight.camera_rate_hz / 4.0));
-    for (std::size_t k = 0; k < f.path_m.size(); k += every) {
-      std::snprintf(line, sizeof line, "%zu,%.2f,%.3f,%.3f,%.3f\n", i, k * frame_period_s, f.path_m[k].x(),
-                    f.path_m[k].y(), f.path_m[k].z());
-      paths << line;
-    }
-  }
-
-  for (const auto& [f, forest] : forests) {
-    std::ofstream trees(fs::path(dir) / "forests" / ("forest_" + std::to_string(f) + ".csv"));
-    writeTreesCsv(trees, forest);
+    std::ofstream trees(fs::path(dir) / "forests" / ("forest_" + std::to_string(r.forest) + ".csv"));
+    writeTreesCsv(trees, forest.value());
   }
 
   std::ofstream json(fs::path(dir) / "summary.json");
@@ -259,6 +504,15 @@ Status writeTrials(const std::string& dir, const TrialsConfig& config, const std
        << ", \"robot_radius_m\": " << jsonNumber(fc.monitor.robot_radius_m) << "}\n}\n";
   if (!json) return Status::invalid("trials: writing summary.json failed");
   return Status::ok();
+}
+
+Status writeTrials(const std::string& dir, const TrialsConfig& config, const std::vector<TrialRun>& runs) {
+  Result<std::unique_ptr<TrialsJournal>> journal = TrialsJournal::open(dir, config, false);
+  if (!journal) return journal.status();
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (Status s = journal.value()->append(i, runs[i]); !s) return s;
+  }
+  return journal.value()->finish();
 }
 
 }  // namespace scrollgrid::flight

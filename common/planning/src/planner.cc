@@ -186,8 +186,9 @@ FallbackReason RecedingHorizonPlanner::optimiseAndJudge(const SolveInput& in, Ti
   out->planned_peak_speed_m_s = peak_v;
   const double k = options_.limit_tolerance;
   const CostParams& c = options_.cost;
-  const bool beyond_limits = k > 0.0 && ((c.max_velocity_m_s > 0.0 && peak_v > k * c.max_velocity_m_s) ||
-                                         (c.max_acceleration_m_s2 > 0.0 && peak_a > k * c.max_acceleration_m_s2));
+  const bool beyond_limits =
+      k > 0.0 && ((c.max_velocity_m_s > 0.0 && peak_v > k * c.max_velocity_m_s) ||
+                  (c.max_acceleration_m_s2 > 0.0 && peak_a > k * c.max_acceleration_m_s2));
   if (clearance < options_.min_clearance_m && options_.brake_on_collision) return FallbackReason::kCollision;
   if (beyond_limits && clearance >= options_.min_clearance_m && brakingIsClear(in.field)) {
     // A clear plan beyond the limits is refused only where braking instead is clear too: a fast swerve

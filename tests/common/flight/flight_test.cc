@@ -2,6 +2,7 @@
 
 #include "scrollgrid/flight/flight.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -322,6 +323,120 @@ TEST(Trials, DeterministicWhateverTheJobsAndWrittenOut) {
   EXPECT_TRUE(std::filesystem::exists(dir + "/forests/forest_1.csv"));
   EXPECT_TRUE(std::filesystem::exists(dir + "/paths.csv"));
   std::filesystem::remove_all(dir);
+}
+
+std::string fileText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// runs.csv without its wall-clock columns (scroll_ms .. plan_ms, the 18th to 21st).
+std::string withoutTimes(const std::string& csv) {
+  std::string out;
+  std::stringstream ss(csv);
+  for (std::string l; std::getline(ss, l);) {
+    std::size_t from = 0;
+    for (int c = 0; c < 17; ++c) from = l.find(',', from) + 1;
+    std::size_t to = from;
+    for (int c = 0; c < 4; ++c) to = l.find(',', to) + 1;
+    out += l.substr(0, from) + l.substr(to) + "\n";
+  }
+  return out;
+}
+
+std::vector<std::string> sortedLines(const std::string& text) {
+  std::vector<std::string> lines;
+  std::stringstream ss(text);
+  for (std::string l; std::getline(ss, l);) lines.push_back(l);
+  std::sort(lines.begin(), lines.end());
+  return lines;
+}
+
+// A campaign killed part-way (two runs written, a third cut off between its path and its row, a row cut
+// short) goes on with the same journal: the result equals the uninterrupted campaign's (runs.csv but for
+// its wall-clock times, summary.json byte for byte), and paths.csv holds each run's rows once. Another
+// campaign's directory, or a row of another run, is refused.
+TEST(Trials, InterruptedCampaignResumesToTheSameResult) {
+  flight::TrialsConfig t;
+  t.maps = {"uniform64@0.3", "multires64x32L3@0.15"};
+  t.forests = 2;
+  t.trials = 1;
+  t.velocities_m_s = {1.5};
+  t.density_per_m2 = 0.04;
+  t.seed = 11;
+  t.flight = shortFlight(0.0);
+  t.jobs = 2;
+  namespace fs = std::filesystem;
+  const std::string whole = (fs::temp_directory_path() / "scrollgrid_trials_whole").string();
+  const std::string cut = (fs::temp_directory_path() / "scrollgrid_trials_cut").string();
+  fs::remove_all(whole);
+  fs::remove_all(cut);
+  auto journal = flight::TrialsJournal::open(whole, t, /*resume=*/false);
+  ASSERT_TRUE(journal.isOk()) << journal.status().message();
+  const std::vector<flight::TrialRun> runs = flight::runTrials(t, {}, journal.value().get()).value();
+  ASSERT_TRUE(journal.value()->finish().isOk());
+  EXPECT_TRUE(runs[0].result.path_m.empty());  // the journal holds the paths
+
+  // The interrupted state: runs 2 and 0 finished (in that order), run 3's path written but not its row,
+  // run 1's row cut short.
+  fs::create_directories(cut);
+  fs::copy_file(whole + "/campaign.txt", cut + "/campaign.txt");
+  const std::vector<std::string> rows = [&] {
+    std::vector<std::string> v;
+    std::stringstream ss(fileText(whole + "/runs.csv"));
+    for (std::string l; std::getline(ss, l);) v.push_back(l);
+    return v;
+  }();
+  ASSERT_EQ(rows.size(), 5u);
+  std::ofstream(cut + "/runs.csv") << rows[0] << "\n"
+                                   << rows[3] << "\n"
+                                   << rows[1] << "\n"
+                                   << rows[2].substr(0, 20);
+  {
+    std::ofstream paths(cut + "/paths.csv");
+    std::stringstream ss(fileText(whole + "/paths.csv"));
+    for (std::string l; std::getline(ss, l);) {
+      if (l[0] != '1') paths << l << "\n";  // the header, runs 0, 2 and 3
+    }
+    paths << "1,0.00,1.0";  // and the start of run 1's, cut short
+  }
+  auto resumed = flight::TrialsJournal::open(cut, t, /*resume=*/true);
+  ASSERT_TRUE(resumed.isOk()) << resumed.status().message();
+  ASSERT_EQ(resumed.value()->resumed().size(), 2u);
+  EXPECT_TRUE(resumed.value()->resumed().count(0) && resumed.value()->resumed().count(2));
+  int flown = 0;
+  const std::vector<flight::TrialRun> rest = flight::runTrials(
+                                                 t,
+                                                 [&](int done, int total, const flight::TrialRun& r) {
+                                                   ++flown;
+                                                   EXPECT_FALSE(r.resumed);
+                                                   EXPECT_GT(done, 2);
+                                                   EXPECT_EQ(total, 4);
+                                                 },
+                                                 resumed.value().get())
+                                                 .value();
+  EXPECT_EQ(flown, 2);
+  ASSERT_EQ(rest.size(), 4u);
+  ASSERT_TRUE(resumed.value()->finish().isOk());
+  EXPECT_EQ(withoutTimes(fileText(cut + "/runs.csv")), withoutTimes(fileText(whole + "/runs.csv")));
+  EXPECT_EQ(fileText(cut + "/summary.json"), fileText(whole + "/summary.json"));
+  EXPECT_EQ(sortedLines(fileText(cut + "/paths.csv")), sortedLines(fileText(whole + "/paths.csv")));
+
+  flight::TrialsConfig other = t;
+  other.seed = 12;
+  Result<std::unique_ptr<flight::TrialsJournal>> wrong = flight::TrialsJournal::open(cut, other, true);
+  ASSERT_FALSE(wrong.isOk());
+  EXPECT_NE(wrong.status().message().find("another campaign"), std::string::npos) << wrong.status().message();
+  std::string swapped = rows[0] + "\n" + rows[1] + "\n";
+  swapped.replace(swapped.find("\n0,") + 1, 1, "1");  // run 0's row under index 1
+  std::ofstream(cut + "/runs.csv") << swapped;
+  wrong = flight::TrialsJournal::open(cut, t, true);
+  ASSERT_FALSE(wrong.isOk());
+  EXPECT_NE(wrong.status().message().find("another run"), std::string::npos) << wrong.status().message();
+  fs::remove_all(whole);
+  fs::remove_all(cut);
 }
 
 TEST(Trials, BadConfigurationsAreRejected) {

@@ -97,9 +97,9 @@ struct FlightResult {
   sim::RunMetrics run;            // outcome, time, path length, clearances (ground truth)
   double squared_jerk_m2_s5 = 0;  // integral of |p'''|^2 over the flown spline, analytic (eq. 5.3)
   int ticks = 0;
-  int fallback_ticks = 0;          // ticks that braked
+  int fallback_ticks = 0;                                      // ticks that braked
   std::array<int, planning::kNumFallbackReasons> fallbacks{};  // per planning::FallbackReason
-  int resets = 0;                  // the planner re-initialised from the state (tracking diverged)
+  int resets = 0;  // the planner re-initialised from the state (tracking diverged)
   // Distance between the vehicle and the committed spline at the camera frames (controller tracking).
   double mean_tracking_error_m = 0.0;
   double max_tracking_error_m = 0.0;

@@ -4,8 +4,13 @@
 // Forest f and trial t are the same for every map and velocity (paired comparisons); results depend
 // on the seed only, not on the number of jobs.
 
+#include <cstddef>
 #include <cstdint>
+#include <fstream>
 #include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -35,7 +40,8 @@ struct TrialRun {
   int trial = 0;
   std::uint64_t forest_seed = 0;
   std::uint64_t mission_seed = 0;
-  FlightResult result;
+  FlightResult result;   // of a resumed run (TrialsJournal), only the outcome and the squared jerk
+  bool resumed = false;  // read back from an earlier, interrupted invocation of the campaign
 };
 
 struct MapSummary {
@@ -47,16 +53,50 @@ struct MapSummary {
 };
 MapSummary summarise(const std::vector<const TrialRun*>& runs);
 
-// Called after each run with (runs done, runs in all, the run).
+// Called after each run with (runs done, runs in all, the run); resumed runs count as done.
 using TrialsProgress = std::function<void(int done, int total, const TrialRun& run)>;
 
-// The runs of the campaign in a fixed order (map, velocity, forest, trial); errors if any flight fails
-// to set up (bad configuration), not when it collides.
-Result<std::vector<TrialRun>> runTrials(const TrialsConfig& config, const TrialsProgress& progress = {});
+// A campaign streamed into a directory: each run's row of runs.csv and its rows of paths.csv are appended
+// (and flushed) as the run finishes, so a campaign that stops (killed, machine lost) resumes where it
+// stopped. finish() then sorts runs.csv into run order and writes summary.json from it.
+class TrialsJournal {
+ public:
+  // Creates dir. Without resume, starts runs.csv and paths.csv afresh. With resume, reads the runs
+  // finished there: dir/campaign.txt must describe the same campaign (else an error naming both); a row
+  // cut short by a kill is dropped, and so are path rows of runs without a row (they are flown again).
+  static Result<std::unique_ptr<TrialsJournal>> open(const std::string& dir, const TrialsConfig& config,
+                                                     bool resume);
+  // The runs read back on resume, by run index (outcome and squared jerk; their rows stay as written).
+  const std::map<std::size_t, TrialRun>& resumed() const { return resumed_; }
+  // Appends a finished run. Thread-safe.
+  Status append(std::size_t index, const TrialRun& run);
+  // Once every run is in: runs.csv in run order, dir/forests/forest_<f>.csv, and dir/summary.json over
+  // the values in runs.csv. Errors when runs are missing.
+  Status finish();
 
-// Writes dir/runs.csv, dir/paths.csv (positions at 4 Hz), dir/forests/forest_<f>.csv (trees) and
+ private:
+  TrialsJournal(std::string dir, TrialsConfig config) : dir_(std::move(dir)), config_(std::move(config)) {}
+  Status readBack(std::size_t expected_runs);
+  Result<bool> passageOf(const TrialRun& run);
+
+  std::string dir_;
+  TrialsConfig config_;
+  std::map<std::size_t, TrialRun> resumed_;
+  std::mutex mutex_;
+  std::ofstream runs_csv_, paths_csv_;
+  std::map<std::pair<int, int>, bool> passage_;  // per (forest, trial)
+};
+
+// The runs of the campaign in a fixed order (map, velocity, forest, trial); errors if any flight fails
+// to set up (bad configuration), not when it collides. With a journal, its resumed runs are not flown
+// again and every new run is appended to it as it finishes.
+Result<std::vector<TrialRun>> runTrials(const TrialsConfig& config, const TrialsProgress& progress = {},
+                                        TrialsJournal* journal = nullptr);
+
+// The whole campaign's files at once (a journal opened afresh, every run appended, finished):
+// dir/runs.csv, dir/paths.csv (positions at 4 Hz, grouped by run), dir/forests/forest_<f>.csv (trees) and
 // dir/summary.json: {"maps": {<spec>: {runs, success_rate, mean_jerk, stdev_jerk, by_velocity: {<v>:
-// {...}}}}, plus the configuration}. Creates dir.
+// {...}}}}, plus the configuration}.
 Status writeTrials(const std::string& dir, const TrialsConfig& config, const std::vector<TrialRun>& runs);
 
 }  // namespace scrollgrid::flight

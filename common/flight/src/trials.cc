@@ -245,6 +245,11 @@ Result<std::vector<TrialRun>> runTrials(const TrialsConfig& config, const Trials
     }
   }
 
+  // Flown forest by forest (every map and velocity of a line in turn), so that the runs finished when
+  // a long campaign is interrupted are a balanced sample of all maps and velocities.
+  std::stable_sort(to_fly.begin(), to_fly.end(), [&](std::size_t a, std::size_t b) {
+    return std::pair(runs[a].forest, runs[a].trial) < std::pair(runs[b].forest, runs[b].trial);
+  });
   std::atomic<std::size_t> next{0};
   std::mutex mutex;
   Status failure;

@@ -87,7 +87,8 @@ class TrialsJournal {
   std::map<std::pair<int, int>, bool> passage_;  // per (forest, trial)
 };
 
-// The runs of the campaign in a fixed order (map, velocity, forest, trial); errors if any flight fails
+// The runs of the campaign in a fixed order (map, velocity, forest, trial), flown forest by forest;
+// errors if any flight fails
 // to set up (bad configuration), not when it collides. With a journal, its resumed runs are not flown
 // again and every new run is appended to it as it finishes.
 Result<std::vector<TrialRun>> runTrials(const TrialsConfig& config, const TrialsProgress& progress = {},

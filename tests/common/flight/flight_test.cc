@@ -263,17 +263,23 @@ TEST(Trials, SummaryStatistics) {
   EXPECT_TRUE(std::isnan(flight::summarise({ptrs[3]}).mean_jerk));
 }
 
-TEST(Trials, DeterministicWhateverTheJobsAndWrittenOut) {
+// Two maps x two forests x one line at 1.5 m/s in a 20 m forest.
+flight::TrialsConfig smallCampaign(std::uint64_t seed, int jobs) {
   flight::TrialsConfig t;
   t.maps = {"uniform64@0.3", "multires64x32L3@0.15"};
   t.forests = 2;
   t.trials = 1;
   t.velocities_m_s = {1.5};
   t.density_per_m2 = 0.04;
-  t.seed = 7;
+  t.seed = seed;
   t.flight = shortFlight(0.0);
+  t.jobs = jobs;
+  return t;
+}
+
+TEST(Trials, DeterministicWhateverTheJobsAndWrittenOut) {
+  flight::TrialsConfig t = smallCampaign(7, 1);
   t.flight.camera.mode = sim::DisparityMode::kNoisy;
-  t.jobs = 1;
   int calls = 0;
   const std::vector<flight::TrialRun> one =
       flight::runTrials(t, [&](int done, int total, const flight::TrialRun&) {
@@ -359,15 +365,7 @@ std::vector<std::string> sortedLines(const std::string& text) {
 // its wall-clock times, summary.json byte for byte), and paths.csv holds each run's rows once. Another
 // campaign's directory, or a row of another run, is refused.
 TEST(Trials, InterruptedCampaignResumesToTheSameResult) {
-  flight::TrialsConfig t;
-  t.maps = {"uniform64@0.3", "multires64x32L3@0.15"};
-  t.forests = 2;
-  t.trials = 1;
-  t.velocities_m_s = {1.5};
-  t.density_per_m2 = 0.04;
-  t.seed = 11;
-  t.flight = shortFlight(0.0);
-  t.jobs = 2;
+  const flight::TrialsConfig t = smallCampaign(11, 2);
   namespace fs = std::filesystem;
   const std::string whole = (fs::temp_directory_path() / "scrollgrid_trials_whole").string();
   const std::string cut = (fs::temp_directory_path() / "scrollgrid_trials_cut").string();

@@ -32,9 +32,11 @@ TEST(Pipeline, FliesToTheGoalWithTheEdtAtItsOwnRate) {
 }
 
 // Successive forests in one clock (the soak's world): each starts where the vehicle ended the last one,
-// the planner gets each new goal, and the mapper, EDT and planner carry on without a resync.
+// the planner gets each new goal, and the mapper, EDT and planner carry on without a resync. With the
+// guided planner, as the soak: ewok hovers in a local minimum in front of a tree of the third forest.
 TEST(Pipeline, SuccessiveForestsAreFlownInOneClock) {
   ChainConfig c = smallChain(0.03, 2);
+  c.planner.planner = "guided";
   c.sim.forests = 3;
   c.timeout_s = 300.0;
   NodeChain p = NodeChain::create(c).value();

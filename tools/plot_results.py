@@ -5,7 +5,8 @@
                                      trees at flight altitude, the level windows, the flown path.
   tools/plot_results.py trials DIR [--out FIGDIR]
                                      DIR from `scrollgrid trials --out DIR`: the thesis's figures
-                                     into FIGDIR (default DIR/figures):
+                                     into FIGDIR (default DIR/figures), also of a campaign still
+                                     running (from its runs.csv when summary.json is not written yet):
                                      success.png   success fraction vs max velocity per map (Fig. 5.3)
                                      jerk.png      box plots of squared jerk vs max velocity (Fig. 5.4)
                                      paths_<map>.png  top-down paths of up to 25 successful runs of
@@ -85,10 +86,37 @@ def plot_flight(directory):
     print("wrote %s" % out)
 
 
+def summary_of(runs):
+    """summary.json's "maps" from runs.csv: for a campaign still running (no summary.json yet)."""
+    def stats(rs):
+        js = [float(r["squared_jerk_m2_s5"]) for r in rs if r["success"] == "1"]
+        mean = sum(js) / len(js) if js else math.nan
+        sd = math.sqrt(sum((j - mean) ** 2 for j in js) / (len(js) - 1)) if len(js) > 1 else math.nan
+        return {"runs": len(rs), "successes": len(js), "success_rate": len(js) / len(rs) if rs else 0.0,
+                "mean_jerk": mean, "stdev_jerk": sd}
+    maps = {}
+    for m in dict.fromkeys(r["map"] for r in sorted(runs, key=lambda r: int(r["run"]))):
+        of_map = [r for r in runs if r["map"] == m]
+        by_v = defaultdict(list)
+        for r in of_map:
+            by_v["%g" % float(r["velocity_m_s"])].append(r)
+        maps[m] = dict(stats(of_map), by_velocity={v: stats(rs) for v, rs in by_v.items()})
+    return {"maps": maps}
+
+
 def plot_trials(directory, figdir):
     runs = read_csv(os.path.join(directory, "runs.csv"))
-    with open(os.path.join(directory, "summary.json")) as f:
-        summary = json.load(f)
+    summary_file = os.path.join(directory, "summary.json")
+    partial = not os.path.exists(summary_file)
+    if partial:  # the campaign has not finished: what its runs so far say
+        summary = summary_of(runs)
+        print("no %s: a summary of the %d runs in runs.csv" % (summary_file, len(runs)))
+        for m, s in summary["maps"].items():
+            print("  %s: %d runs, success rate %.3f, mean jerk %.1f" % (m, s["runs"], s["success_rate"],
+                                                                     s["mean_jerk"]))
+    else:
+        with open(summary_file) as f:
+            summary = json.load(f)
     os.makedirs(figdir, exist_ok=True)
     maps = list(summary["maps"].keys())
     velocities = sorted({float(r["velocity_m_s"]) for r in runs})
@@ -105,7 +133,8 @@ def plot_trials(directory, figdir):
     ax.grid(alpha=0.3)
     ax.legend()
     per_point = {v["runs"] for m in maps for v in summary["maps"][m]["by_velocity"].values()}
-    ax.set_title("Success fraction (%s runs per point)" % "/".join(str(n) for n in sorted(per_point)))
+    ax.set_title("Success fraction (%s runs per point%s)" % ("/".join(str(n) for n in sorted(per_point)),
+                                                           ", campaign unfinished" if partial else ""))
     fig.savefig(os.path.join(figdir, "success.png"), dpi=110, bbox_inches="tight")
     plt.close(fig)
 

@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# tools/full_campaign.sh: the thesis's full campaign (ch. 5) in noisy-depth mode with the ewok planner:
+# 50 forests x 10 lines x 3 maps at 0.1 trees/m^2 and 1-3 m/s (7 500 runs), then at 0.05 trees/m^2 and
+# 3-5 m/s (4 500 runs); about 12 hours on 2 cores. It resumes: the runs finished so far are kept in
+# docs/results/campaign_full/<part>/runs.csv, each invocation goes on from there (`scrollgrid trials
+# --resume`) and, when stopped or done, copies its runs.csv back and plots the figures of what is
+# finished into docs/results/figures/campaign_full_<part>/.
+#
+#   tools/full_campaign.sh [--no-build] [--idle]     --idle: at idle CPU priority (chrt -i 0)
+#
+# Work files in results/campaign_full/<part>/ (paths.csv there is not kept in docs: it grows to ~150 MB).
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+root=$PWD
+no_build=0 idle=()
+for arg in "$@"; do
+  case $arg in
+    --no-build) no_build=1 ;;
+    --idle) idle=(chrt -i 0) ;;
+    *) echo "usage: tools/full_campaign.sh [--no-build] [--idle]" >&2; exit 2 ;;
+  esac
+done
+if [[ $no_build == 0 ]]; then
+  tools/setup.sh
+  tools/build.sh
+fi
+bin="$root/${SCROLLGRID_BUILD_DIR:-build}/bin/scrollgrid"
+
+# Copies a part's finished runs into docs and plots them (also when interrupted).
+keep() {
+  local part=$1 work=results/campaign_full/$1 kept=docs/results/campaign_full/$1
+  [[ -f $work/runs.csv ]] || return 0
+  mkdir -p "$kept"
+  cp "$work/runs.csv" "$work/campaign.txt" "$kept/"
+  [[ -f $work/summary.json ]] && cp "$work/summary.json" "$kept/"
+  cp -r "$work/forests" "$kept/" 2>/dev/null || true
+  /usr/bin/python3 tools/plot_results.py trials "$work" --out "docs/results/figures/campaign_full_$part" || true
+  echo "== $part: $(($(wc -l < "$kept/runs.csv") - 1)) runs kept in $kept"
+}
+
+run_part() {
+  local part=$1; shift
+  local work=results/campaign_full/$part kept=docs/results/campaign_full/$part
+  mkdir -p "$work"
+  # Start from the kept runs unless the work directory already holds at least as many.
+  if [[ -f $kept/runs.csv ]] &&
+     { [[ ! -f $work/runs.csv ]] || (( $(wc -l < "$kept/runs.csv") > $(wc -l < "$work/runs.csv") )); }; then
+    cp "$kept/runs.csv" "$kept/campaign.txt" "$work/"
+    rm -f "$work/paths.csv"
+  fi
+  trap 'keep '"$part"'; exit 130' INT TERM
+  "${idle[@]}" "$bin" trials --forests 50 --trials 10 --jobs 2 --camera noisy --seed 1 --out "$work" --resume "$@"
+  trap - INT TERM
+  keep "$part"
+}
+
+run_part d010 --density 0.1 --velocities 1,1.5,2,2.5,3
+run_part d005 --density 0.05 --velocities 3,4,5

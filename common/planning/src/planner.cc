@@ -49,6 +49,8 @@ Status PlannerOptions::validate() const {
     return Status::invalid("check_samples_per_segment must be in [1, 1000]");
   if (!(check_horizon_s >= 0.0) || !std::isfinite(check_horizon_s))
     return Status::invalid("check_horizon_s must be >= 0");
+  if (!(ceiling_above_target_m >= 0.0) || !std::isfinite(ceiling_above_target_m))
+    return Status::invalid("ceiling_above_target_m must be >= 0");
   if (!(brake_deceleration_m_s2 > 0.0) || !std::isfinite(brake_deceleration_m_s2))
     return Status::invalid("brake_deceleration_m_s2 must be > 0");
   if (!(reset_distance_m > 0.0)) return Status::invalid("reset_distance_m must be > 0");
@@ -235,7 +237,9 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
   // 2. Checks and optimisation.
   cost_.setFixedPoints(std::span<const Vector3>(window_.controlPoints().data(), options_.num_fixed));
   cost_.setEndpointTarget(endpointTarget(reference, options_.endpoint_timing));
-  cost_.setField(&field);
+  const CeilingField ceiling(field, cost_.endpointTarget().position_m.z() + options_.ceiling_above_target_m);
+  const DistanceField& seen = options_.ceiling_above_target_m > 0.0 ? ceiling : field;
+  cost_.setField(&seen);
   FallbackReason reason = FallbackReason::kNone;
   if (!state_ok) {
     reason = FallbackReason::kInvalidState;
@@ -246,7 +250,7 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
     // (EndpointTiming::kProgress) when the clock's target is used: that target has run ahead of a
     // vehicle that fell behind, and braking for it again at every tick would leave the vehicle
     // hovering while the target runs away.
-    const SolveInput in{field, reference, state.time_s, started};
+    const SolveInput in{seen, reference, state.time_s, started};
     reason = optimiseAndJudge(in, &out);
     if (reason == FallbackReason::kDynamicLimits && options_.endpoint_timing == EndpointTiming::kTime) {
       cost_.setEndpointTarget(endpointTarget(reference, EndpointTiming::kProgress));
@@ -264,7 +268,7 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
     const std::vector<double> x = currentFree();
     out.cost = CostBreakdown{};
     (void)cost_.total(x.data(), nullptr, &out.cost);
-    out.planned_min_clearance_m = state_ok ? lowest(checkedDistancesM(window_.controlPoints(), field))
+    out.planned_min_clearance_m = state_ok ? lowest(checkedDistancesM(window_.controlPoints(), seen))
                                            : std::numeric_limits<double>::quiet_NaN();
   }
   out.fallback = reason;

@@ -338,6 +338,61 @@ TEST_P(PlannerTest, VehicleFarBehindTheClocksTargetStillFlies) {
   }
 }
 
+// The ceiling is one more obstacle: below it the field is the distance to it where that is nearer than
+// the inner field's and than the truncation, with the gradient pointing down; elsewhere the inner field.
+TEST(CeilingField, AddsTheCeilingAsAnObstacle) {
+  test::AnalyticField inner = emptyWorld();  // ground at z = 0, truncation 1 m
+  inner.setStampS(3.0);
+  const CeilingField f(inner, 2.0);
+  Vector3 g;
+  EXPECT_NEAR(f.distanceAt(Vector3(0, 0, 1.6), &g), 0.4, 1e-12);  // the ceiling is nearer than the ground
+  EXPECT_EQ(g, Vector3(0, 0, -1));
+  EXPECT_NEAR(f.distanceAt(Vector3(0, 0, 0.3), &g), 0.3, 1e-12);  // the ground is nearer
+  EXPECT_EQ(g, Vector3(0, 0, 1));
+  EXPECT_NEAR(f.distanceAt(Vector3(0, 0, 2.5), &g), 0.0, 1e-12);  // above it: inside the obstacle
+  EXPECT_EQ(f.distanceAt(Vector3(0, 0, 1.0), nullptr), 1.0);      // both 1 m away: saturated
+  EXPECT_EQ(f.stampS(), 3.0);
+  EXPECT_EQ(f.truncationM(), 1.0);
+  // The batch form gives the same.
+  const std::vector<Vector3> pts = {Vector3(0, 0, 1.6), Vector3(0, 0, 0.3), Vector3(5, 5, 1.9)};
+  std::vector<double> d(3);
+  std::vector<Vector3> gs(3);
+  f.distancesAt(pts, d, gs);
+  for (int i = 0; i < 3; ++i) {
+    Vector3 gi;
+    EXPECT_EQ(d[i], f.distanceAt(pts[i], &gi));
+    EXPECT_EQ(gs[i], gi);
+  }
+  PlannerOptions o = PlannerOptions::ewok();
+  o.ceiling_above_target_m = -1.0;
+  EXPECT_FALSE(o.validate().isOk());
+}
+
+// A wall 1.1 m high and 40 m wide across the line: without a ceiling the planner climbs over it; with
+// one 0.6 m above the reference (at 1.6 m), every point it flies stays below the ceiling by the
+// clearance margin (it cannot pass, and brakes in front of the wall).
+TEST(CeilingField, KeepsTheFlightBelowTheCeiling) {
+  auto peakHeight = [](double ceiling) {
+    GuidedOptions o = deterministicGuided();
+    o.planner.ceiling_above_target_m = ceiling;
+    GuidedPlanner p = GuidedPlanner::create(o).value();
+    test::AnalyticField world = emptyWorld();
+    world.addBox(test::Box{Vector3(6, -20, 0), Vector3(6.5, 20, 1.1)});
+    test::FlightParams params;
+    params.goal_m = Vector3(14, 0, 1);
+    params.timeout_s = 30.0;
+    const test::FlightResult f = test::fly(p, world, params);
+    EXPECT_FALSE(f.collided) << "ceiling " << ceiling;
+    double top = 0.0;
+    for (double t = f.executed.startTimeS(); t < f.executed.endTimeS(); t += 0.05) {
+      top = std::max(top, f.executed.evaluate(t).z());
+    }
+    return top;
+  };
+  EXPECT_GT(peakHeight(0.0), 1.4);
+  EXPECT_LT(peakHeight(0.6), 1.6 - 0.35 + 0.02);
+}
+
 // A vehicle hovering inside the clearance margin (0.25 m from a wall behind it, the margin 0.35 m) is not
 // stuck braking forever: a plan that moves away, never closer than where it starts, is an escape.
 TEST_P(PlannerTest, VehicleInsideTheMarginEscapes) {

@@ -31,4 +31,23 @@ class DistanceField {
   virtual double stampS() const { return kUnknownStamp; }
 };
 
+// A field with one more obstacle: the half-space above a horizontal ceiling (a flight ceiling), so
+// that plans keep their clearance from it as from any obstacle. Distances and stamp otherwise those of
+// the inner field, which must outlive this one.
+class CeilingField final : public DistanceField {
+ public:
+  CeilingField(const DistanceField& inner, double ceiling_z_m) : inner_(&inner), ceiling_z_m_(ceiling_z_m) {}
+  double distanceAt(const Eigen::Vector3d& p_m, Eigen::Vector3d* gradient) const override;
+  void distancesAt(std::span<const Eigen::Vector3d> points_m, std::span<double> distances_m,
+                   std::span<Eigen::Vector3d> gradients) const override;
+  double truncationM() const override { return inner_->truncationM(); }
+  double stampS() const override { return inner_->stampS(); }
+
+ private:
+  // Lowers d (and its gradient) to the distance below the ceiling where that is nearer.
+  void apply(const Eigen::Vector3d& p_m, double* d, Eigen::Vector3d* gradient) const;
+  const DistanceField* inner_;
+  double ceiling_z_m_;
+};
+
 }  // namespace scrollgrid::planning

@@ -77,6 +77,9 @@ struct PlannerOptions {
   // the checked span exceeds them by this factor is refused (braking instead), unless braking would come
   // closer than min_clearance_m to an obstacle. 0: no check.
   double limit_tolerance = 1.25;
+  // > 0: a flight ceiling this far above the endpoint target's height, an obstacle like any other for
+  // the cost and the checks (the crowns of a forest widen upwards); 0: none.
+  double ceiling_above_target_m = 0.0;
   double brake_deceleration_m_s2 = 3.0;
   double reset_distance_m = 1.0;  // re-initialise when the state is this far from the plan
 

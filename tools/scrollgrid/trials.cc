@@ -2,7 +2,7 @@
 // x forest x trial in parallel with a progress bar; writes runs.csv, paths.csv, forests/ and
 // summary.json into --out (trials.h), then prints the summary per map and velocity. Runs are written as
 // they finish, so an interrupted campaign goes on with --resume.
-// tools/plot_trials.py turns the directory into the figures.
+// `tools/plot_results.py trials DIR` turns the directory into the figures.
 
 #include "scrollgrid/flight/trials.h"
 

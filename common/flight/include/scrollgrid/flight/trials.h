@@ -88,9 +88,8 @@ class TrialsJournal {
 };
 
 // The runs of the campaign in a fixed order (map, velocity, forest, trial), flown forest by forest;
-// errors if any flight fails
-// to set up (bad configuration), not when it collides. With a journal, its resumed runs are not flown
-// again and every new run is appended to it as it finishes.
+// errors if any flight fails to set up (bad configuration), not when it collides. With a journal, its
+// resumed runs are not flown again and every new run is appended to it as it finishes.
 Result<std::vector<TrialRun>> runTrials(const TrialsConfig& config, const TrialsProgress& progress = {},
                                         TrialsJournal* journal = nullptr);
 

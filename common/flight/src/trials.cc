@@ -9,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -185,6 +186,46 @@ Status replaceFile(const std::filesystem::path& path, const std::string& content
   return Status::ok();
 }
 
+// A row of runs.csv read back: which run it is, its outcome and squared jerk (the rest of its values
+// stay in the row), and its line's passage. Errors name `where` (file and line) when the row is not
+// one of `planned`'s runs as written by runRow.
+struct RowRun {
+  std::size_t index = 0;
+  TrialRun run;
+  bool passage = false;
+};
+Result<RowRun> parseRunRow(const std::string& line, const std::vector<TrialRun>& planned,
+                           const std::string& where) {
+  static const std::size_t columns = splitCsv(kRunsHeader).size();
+  const std::vector<std::string> f = splitCsv(line);
+  const long long index = leadingIndex(line);
+  if (f.size() != columns || index < 0 || static_cast<std::size_t>(index) >= planned.size()) {
+    return Status::invalid("trials: " + where + " is not a run of this campaign");
+  }
+  RowRun out;
+  out.index = static_cast<std::size_t>(index);
+  out.run = planned[out.index];
+  if (line.rfind(runKey(out.index, out.run) + ",", 0) != 0) {
+    return Status::invalid("trials: " + where + " names another run than run " + std::to_string(index) +
+                           " of this campaign");
+  }
+  bool known = false;
+  for (sim::RunOutcome o :
+       {sim::RunOutcome::kSuccess, sim::RunOutcome::kCollision, sim::RunOutcome::kTimeout}) {
+    if (f[7] == sim::toString(o)) {
+      out.run.result.run.outcome = o;
+      known = true;
+    }
+  }
+  char* end = nullptr;
+  out.run.result.squared_jerk_m2_s5 = std::strtod(f[11].c_str(), &end);
+  if (!known || end == f[11].c_str() || (f.back() != "0" && f.back() != "1")) {
+    return Status::invalid("trials: " + where + " has a bad outcome, jerk or passage");
+  }
+  out.passage = f.back() == "1";
+  return out;
+}
+
 }  // namespace
 
 Status TrialsConfig::validate() const {
@@ -315,7 +356,7 @@ Result<std::unique_ptr<TrialsJournal>> TrialsJournal::open(const std::string& di
       return Status::invalid("trials: " + dir + " holds another campaign (" + campaign.string() +
                              "); resume it with the options it was started with, or use another --out");
     }
-    if (Status s = j->readBack(plannedRuns(config).size()); !s) return s;
+    if (Status s = j->readBack(); !s) return s;
   } else {
     if (Status s = replaceFile(fs::path(dir) / "runs.csv", std::string(kRunsHeader) + "\n"); !s) return s;
     if (Status s = replaceFile(fs::path(dir) / "paths.csv", std::string(kPathsHeader) + "\n"); !s) return s;
@@ -327,7 +368,7 @@ Result<std::unique_ptr<TrialsJournal>> TrialsJournal::open(const std::string& di
   return j;
 }
 
-Status TrialsJournal::readBack(std::size_t expected_runs) {
+Status TrialsJournal::readBack() {
   namespace fs = std::filesystem;
   const std::vector<TrialRun> planned = plannedRuns(config_);
   const fs::path runs_path = fs::path(dir_) / "runs.csv";
@@ -335,39 +376,16 @@ Status TrialsJournal::readBack(std::size_t expected_runs) {
   if (lines.empty() || lines[0] != kRunsHeader) {
     return Status::invalid("trials: " + runs_path.string() + " does not start with the runs header");
   }
-  const std::size_t columns = splitCsv(kRunsHeader).size();
   std::string kept = std::string(kRunsHeader) + "\n";
   for (std::size_t n = 1; n < lines.size(); ++n) {
-    const std::vector<std::string> f = splitCsv(lines[n]);
-    const long long index = leadingIndex(lines[n]);
-    if (f.size() != columns || index < 0 || static_cast<std::size_t>(index) >= expected_runs) {
-      return Status::invalid("trials: " + runs_path.string() + " line " + std::to_string(n + 1) +
-                             " is not a run of this campaign");
-    }
-    const TrialRun& want = planned[static_cast<std::size_t>(index)];
-    if (lines[n].rfind(runKey(static_cast<std::size_t>(index), want) + ",", 0) != 0) {
-      return Status::invalid("trials: " + runs_path.string() + " line " + std::to_string(n + 1) +
-                             " names another run than run " + std::to_string(index) + " of this campaign");
-    }
-    if (resumed_.count(static_cast<std::size_t>(index))) continue;  // a duplicate: the first one stands
-    TrialRun r = want;
-    r.resumed = true;
-    bool known = false;
-    for (sim::RunOutcome o :
-         {sim::RunOutcome::kSuccess, sim::RunOutcome::kCollision, sim::RunOutcome::kTimeout}) {
-      if (f[7] == sim::toString(o)) {
-        r.result.run.outcome = o;
-        known = true;
-      }
-    }
-    char* end = nullptr;
-    r.result.squared_jerk_m2_s5 = std::strtod(f[11].c_str(), &end);
-    if (!known || end == f[11].c_str() || (f.back() != "0" && f.back() != "1")) {
-      return Status::invalid("trials: " + runs_path.string() + " line " + std::to_string(n + 1) +
-                             " has a bad outcome, jerk or passage");
-    }
-    passage_[{r.forest, r.trial}] = f.back() == "1";
-    resumed_.emplace(static_cast<std::size_t>(index), std::move(r));
+    Result<RowRun> row =
+        parseRunRow(lines[n], planned, runs_path.string() + " line " + std::to_string(n + 1));
+    if (!row) return row.status();
+    if (resumed_.count(row.value().index)) continue;  // a duplicate: the first one stands
+    RowRun& r = row.value();
+    r.run.resumed = true;
+    passage_[{r.run.forest, r.run.trial}] = r.passage;
+    resumed_.emplace(r.index, std::move(r.run));
     kept += lines[n] + "\n";
   }
   if (Status s = replaceFile(runs_path, kept); !s) return s;
@@ -440,26 +458,28 @@ Status TrialsJournal::finish() {
   // runs.csv in run order (rows were appended as runs finished); the summary is over its values, so a
   // resumed campaign's equals an uninterrupted one's.
   const fs::path runs_path = fs::path(dir) / "runs.csv";
-  std::vector<std::string> lines = completeLines(runs_path);
+  const std::vector<std::string> lines = completeLines(runs_path);
   if (lines.empty()) return Status::invalid("trials: " + runs_path.string() + " is empty");
-  std::stable_sort(lines.begin() + 1, lines.end(), [](const std::string& a, const std::string& b) {
-    return leadingIndex(a) < leadingIndex(b);
-  });
   const std::vector<TrialRun> planned = plannedRuns(config);
-  if (lines.size() - 1 != planned.size()) {
-    return Status::invalid("trials: " + runs_path.string() + " has " + std::to_string(lines.size() - 1) +
-                           " of the campaign's " + std::to_string(planned.size()) + " runs");
+  std::vector<std::optional<TrialRun>> by_index(planned.size());
+  std::vector<const std::string*> row_of(planned.size(), nullptr);
+  for (std::size_t n = 1; n < lines.size(); ++n) {
+    Result<RowRun> row =
+        parseRunRow(lines[n], planned, runs_path.string() + " line " + std::to_string(n + 1));
+    if (!row) return row.status();
+    if (by_index[row.value().index]) continue;  // a duplicate: the first one stands
+    row_of[row.value().index] = &lines[n];
+    by_index[row.value().index] = std::move(row.value().run);
   }
-  std::string sorted;
+  std::string sorted = std::string(kRunsHeader) + "\n";
   std::vector<TrialRun> runs;
-  for (std::size_t n = 0; n < lines.size(); ++n) {
-    sorted += lines[n] + "\n";
-    if (n == 0) continue;
-    const std::vector<std::string> f = splitCsv(lines[n]);
-    TrialRun r = planned[n - 1];
-    r.result.run.outcome = f[8] == "1" ? sim::RunOutcome::kSuccess : sim::RunOutcome::kCollision;
-    r.result.squared_jerk_m2_s5 = std::strtod(f[11].c_str(), nullptr);
-    runs.push_back(std::move(r));
+  for (std::size_t i = 0; i < planned.size(); ++i) {
+    if (!by_index[i]) {
+      return Status::invalid("trials: " + runs_path.string() + " lacks run " + std::to_string(i) +
+                             " of the campaign's " + std::to_string(planned.size()));
+    }
+    sorted += *row_of[i] + "\n";
+    runs.push_back(std::move(*by_index[i]));
   }
   if (Status s = replaceFile(runs_path, sorted); !s) return s;
 

@@ -76,7 +76,7 @@ class TrialsJournal {
 
  private:
   TrialsJournal(std::string dir, TrialsConfig config) : dir_(std::move(dir)), config_(std::move(config)) {}
-  Status readBack(std::size_t expected_runs);
+  Status readBack();
   Result<bool> passageOf(const TrialRun& run);
 
   std::string dir_;

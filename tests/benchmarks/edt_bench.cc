@@ -2,6 +2,8 @@
 // 0.15 m), with the occupancy of the synthetic forest flight (3 m/s, 20 Hz, ranges up to 20 m).
 // Incremental: one camera frame of changes (its scroll and flipped cells) per iteration; on one thread,
 // and (BM_EdtIncrementalThreads/<grid>/2) with two threads sharing each pass.
+// ZScroll: the frame of a vehicle that climbs or sinks through a finest cell boundary (the grid scrolls
+// one cell along z, up and down in turn), without new measurements: the pipeline's heaviest frames.
 // Patch: exporting and applying one frame's distance patch (services/edt -> planner).
 // Query: the planner's pattern, 13 control points x 10 samples per segment, distance and gradient.
 
@@ -127,6 +129,34 @@ void BM_EdtIncremental(benchmark::State& state, const std::string& key, int thre
   state.counters["frame_max_ms"] = frame_ms.back();
 }
 
+// One finest cell up, then back down: each iteration is one z scroll of level 0 (and of a coarser level
+// whenever the robot's cell crosses that level's cell boundary) on the warmed forest map.
+void BM_EdtZScroll(benchmark::State& state, const std::string& key) {
+  occupancy::OccupancyGrid g = test::warmedForestGrid(key);
+  edt::MultiresEdt sut = makeEdt(g, true);
+  (void)sut.computeBatch(g);
+  const grid::Point3 p = test::forestFlightFrames()[kWarmupFrames - 1].body_position_m;
+  const grid::Point3 up = p + grid::Point3(0.0, 0.0, g.geometry().finestCellM());
+  std::array<double, 3> pass_ms{};
+  long long k = 0, blocks = 0;
+  edt::MapDelta delta;
+  for (auto _ : state) {
+    state.PauseTiming();
+    delta.clear();
+    delta.addScroll(g.scrollTo(k++ % 2 == 0 ? up : p).value());
+    state.ResumeTiming();
+    const edt::ChangeMask mask = sut.update(g, delta).value();
+    blocks += static_cast<long long>(mask.changedBlocks());
+    for (int i = 0; i < 3; ++i) pass_ms[i] += sut.lastStats().pass_ms[i];
+  }
+  const char* names[3] = {"z_ms", "x_ms", "y_ms"};
+  for (int i = 0; i < 3; ++i)
+    state.counters[names[i]] = benchmark::Counter(pass_ms[i], benchmark::Counter::kAvgIterations);
+  state.counters["blocks"] =
+      benchmark::Counter(static_cast<double>(blocks), benchmark::Counter::kAvgIterations);
+  state.counters["vertices"] = static_cast<double>(sut.lastStats().vertices);
+}
+
 // The distance patch of one frame's update, as the edt service sends it and the planner applies it:
 // exportPatch, then importPatch into a copy kept from patches since the batch.
 void BM_EdtPatch(benchmark::State& state, const std::string& key) {
@@ -197,6 +227,9 @@ const int kRegistered = [] {
           ->UseRealTime();
     }
     if (!uniform) {
+      benchmark::RegisterBenchmark(("BM_EdtZScroll/" + s.key).c_str(), BM_EdtZScroll, s.key)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
       benchmark::RegisterBenchmark(("BM_EdtPatch/" + s.key).c_str(), BM_EdtPatch, s.key)
           ->Unit(benchmark::kMillisecond)
           ->UseRealTime();

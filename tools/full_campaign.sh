@@ -33,7 +33,6 @@ keep() {
   mkdir -p "$kept"
   cp "$work/runs.csv" "$work/campaign.txt" "$kept/"
   [[ -f $work/summary.json ]] && cp "$work/summary.json" "$kept/"
-  cp -r "$work/forests" "$kept/" 2>/dev/null || true
   /usr/bin/python3 tools/plot_results.py trials "$work" --out "docs/results/figures/campaign_full_$part" || true
   echo "== $part: $(($(wc -l < "$kept/runs.csv") - 1)) runs kept in $kept"
 }

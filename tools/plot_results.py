@@ -104,6 +104,35 @@ def summary_of(runs):
     return {"maps": maps}
 
 
+def campaign_radius(directory):
+    """The collision radius the campaign's flights ended at (campaign.txt), 0.35 m if not written."""
+    try:
+        with open(os.path.join(directory, "campaign.txt")) as f:
+            for line in f:
+                if line.startswith("robot_radius_m "):
+                    return float(line.split()[1])
+    except OSError:
+        pass
+    return 0.35
+
+
+def print_wider_radii(directory, runs, maps, radii=(0.25, 0.35, 0.5)):
+    """Outcomes at collision radii wider than the campaign's, which its runs decide exactly: a flight is
+    the same up to its first approach closer than the wider radius, so a run succeeds at radius r when it
+    succeeded and its least clearance (min_clearance_m) is at least r, and collides at r when its least
+    clearance is below r. (A narrower radius needs flights of its own: `trials --robot-radius`.)"""
+    radius = campaign_radius(directory)
+    for r in (r for r in radii if r > radius):
+        print("outcomes at a collision radius of %g m (the campaign's: %g m), from min_clearance_m:" % (r, radius))
+        for m in maps:
+            of_map = [x for x in runs if x["map"] == m]
+            near = [x for x in of_map if float(x["min_clearance_m"]) < r]
+            succ = [x for x in of_map if x["success"] == "1" and float(x["min_clearance_m"]) >= r]
+            print("  %s: %d runs, success rate %.3f, %d collisions, %d timeouts" % (
+                m, len(of_map), len(succ) / len(of_map) if of_map else 0.0, len(near),
+                len(of_map) - len(near) - len(succ)))
+
+
 def plot_trials(directory, figdir):
     runs = read_csv(os.path.join(directory, "runs.csv"))
     summary_file = os.path.join(directory, "summary.json")
@@ -120,6 +149,7 @@ def plot_trials(directory, figdir):
     os.makedirs(figdir, exist_ok=True)
     maps = list(summary["maps"].keys())
     velocities = sorted({float(r["velocity_m_s"]) for r in runs})
+    print_wider_radii(directory, runs, maps)
 
     # Fig. 5.3: success fraction against max velocity.
     fig, ax = plt.subplots(figsize=(7, 4.5))

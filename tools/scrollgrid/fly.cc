@@ -214,6 +214,9 @@ void addFlyCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(0.1, 50.0));
   cmd->add_flag("--delay-plans", c.delay_plans, "Commit each plan after its measured compute time");
+  cmd->add_option("--robot-radius", c.monitor.robot_radius_m, "Collision radius of the outcome, m")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 5.0));
   cmd->add_option("--out", o.out, "Output directory")->capture_default_str();
   cmd->add_flag("--quiet", o.quiet, "No progress lines");
   cmd->callback([run] { *run = [] { return runFly(o); }; });

@@ -142,6 +142,10 @@ void addTrialsCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(1, 256));
   cmd->add_flag("--delay-plans", c.flight.delay_plans, "Commit each plan after its measured compute time");
+  cmd->add_option("--robot-radius", c.flight.monitor.robot_radius_m,
+                  "Collision radius of the outcome, m (REFERENCE.md: 0.35; report 0.25 and 0.5 too)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 5.0));
   cmd->add_option("--out", o.out, "Output directory")->capture_default_str();
   cmd->add_flag(
       "--resume", o.resume,

@@ -385,6 +385,7 @@ Status TrialsJournal::readBack() {
     RowRun& r = row.value();
     r.run.resumed = true;
     passage_[{r.run.forest, r.run.trial}] = r.passage;
+    if (Status s = keepForest(r.run); !s) return s;
     resumed_.emplace(r.index, std::move(r.run));
     kept += lines[n] + "\n";
   }
@@ -433,12 +434,29 @@ Result<bool> TrialsJournal::passageOf(const TrialRun& r) {
   return p.value();
 }
 
+Status TrialsJournal::keepForest(const TrialRun& r) {
+  if (forests_kept_.count(r.forest)) return Status::ok();
+  sim::ForestParams fp = config_.flight.forest;
+  fp.density_per_m2 = config_.density_per_m2;
+  fp.seed = r.forest_seed;
+  Result<sim::Forest> forest = sim::Forest::generate(fp);
+  if (!forest) return forest.status();
+  std::ostringstream trees;
+  writeTreesCsv(trees, forest.value());
+  const std::filesystem::path path =
+      std::filesystem::path(dir_) / "forests" / ("forest_" + std::to_string(r.forest) + ".csv");
+  if (Status s = replaceFile(path, trees.str()); !s) return s;
+  forests_kept_.insert(r.forest);
+  return Status::ok();
+}
+
 Status TrialsJournal::append(std::size_t index, const TrialRun& run) {
   Result<bool> passage = passageOf(run);
   if (!passage) return passage.status();
   const std::string paths = pathRows(index, run, config_.flight.camera_rate_hz);
   const std::string row = runRow(index, run, passage.value());
   std::lock_guard<std::mutex> lock(mutex_);
+  if (Status s = keepForest(run); !s) return s;
   // The path first: a kill between the two leaves path rows without a run row, which resuming drops.
   paths_csv_ << paths;
   paths_csv_.flush();
@@ -482,18 +500,6 @@ Status TrialsJournal::finish() {
     runs.push_back(std::move(*by_index[i]));
   }
   if (Status s = replaceFile(runs_path, sorted); !s) return s;
-
-  std::set<int> forests;
-  for (const TrialRun& r : runs) {
-    if (!forests.insert(r.forest).second) continue;
-    sim::ForestParams fp = config.flight.forest;
-    fp.density_per_m2 = config.density_per_m2;
-    fp.seed = r.forest_seed;
-    Result<sim::Forest> forest = sim::Forest::generate(fp);
-    if (!forest) return forest.status();
-    std::ofstream trees(fs::path(dir) / "forests" / ("forest_" + std::to_string(r.forest) + ".csv"));
-    writeTreesCsv(trees, forest.value());
-  }
 
   std::ofstream json(fs::path(dir) / "summary.json");
   if (!json) return Status::invalid("trials: cannot write summary.json into " + dir);

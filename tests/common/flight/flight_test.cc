@@ -404,6 +404,15 @@ TEST(Trials, InterruptedCampaignResumesToTheSameResult) {
   ASSERT_TRUE(resumed.isOk()) << resumed.status().message();
   ASSERT_EQ(resumed.value()->resumed().size(), 2u);
   EXPECT_TRUE(resumed.value()->resumed().count(0) && resumed.value()->resumed().count(2));
+  // The trees of each forest are written with its first kept run, so an unfinished campaign can be
+  // plotted.
+  const auto trees = [](const std::string& dir, int forest) {
+    return fileText(dir + "/forests/forest_" + std::to_string(forest) + ".csv");
+  };
+  for (const int f : {runs[0].forest, runs[2].forest}) {
+    EXPECT_FALSE(trees(cut, f).empty()) << "forest " << f;
+    EXPECT_EQ(trees(cut, f), trees(whole, f)) << "forest " << f;
+  }
   int flown = 0;
   const std::vector<flight::TrialRun> rest = flight::runTrials(
                                                  t,
@@ -421,6 +430,7 @@ TEST(Trials, InterruptedCampaignResumesToTheSameResult) {
   EXPECT_EQ(withoutTimes(fileText(cut + "/runs.csv")), withoutTimes(fileText(whole + "/runs.csv")));
   EXPECT_EQ(fileText(cut + "/summary.json"), fileText(whole + "/summary.json"));
   EXPECT_EQ(sortedLines(fileText(cut + "/paths.csv")), sortedLines(fileText(whole + "/paths.csv")));
+  for (const flight::TrialRun& r : runs) EXPECT_EQ(trees(cut, r.forest), trees(whole, r.forest));
 
   flight::TrialsConfig other = t;
   other.seed = 12;

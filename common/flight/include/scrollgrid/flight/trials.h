@@ -11,6 +11,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -68,16 +69,20 @@ class TrialsJournal {
                                                      bool resume);
   // The runs read back on resume, by run index (outcome and squared jerk; their rows stay as written).
   const std::map<std::size_t, TrialRun>& resumed() const { return resumed_; }
-  // Appends a finished run. Thread-safe.
+  // Appends a finished run, and writes dir/forests/forest_<f>.csv (its trees) with its forest's first
+  // run, so that an unfinished campaign can be plotted. Thread-safe.
   Status append(std::size_t index, const TrialRun& run);
-  // Once every run is in: runs.csv in run order, dir/forests/forest_<f>.csv, and dir/summary.json over
-  // the values in runs.csv. Errors when runs are missing.
+  // Once every run is in: runs.csv in run order and dir/summary.json over the values in runs.csv. Errors
+  // when runs are missing.
   Status finish();
 
  private:
   TrialsJournal(std::string dir, TrialsConfig config) : dir_(std::move(dir)), config_(std::move(config)) {}
   Status readBack();
   Result<bool> passageOf(const TrialRun& run);
+  // Writes dir/forests/forest_<f>.csv for the run's forest unless written already; under mutex_, or
+  // before any run is appended.
+  Status keepForest(const TrialRun& run);
 
   std::string dir_;
   TrialsConfig config_;
@@ -85,6 +90,7 @@ class TrialsJournal {
   std::mutex mutex_;
   std::ofstream runs_csv_, paths_csv_;
   std::map<std::pair<int, int>, bool> passage_;  // per (forest, trial)
+  std::set<int> forests_kept_;                   // forests whose trees are in dir/forests
 };
 
 // The runs of the campaign in a fixed order (map, velocity, forest, trial), flown forest by forest;

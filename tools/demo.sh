@@ -5,7 +5,8 @@
 # summary (outcome, time, per-process rates and latencies) and writes the top-down plot
 # results/pipeline/flight/flight.png, then stops everything. Arguments go to the simulator
 # (e.g. --seed 3 --velocity 2.5, or --camera sgbm --rate 8 for rendered stereo matched by the stereo
-# process). The same flight in one process, in simulated time: build/bin/scrollgrid fly.
+# process). The same forest and planner in one process, in simulated time: build/bin/scrollgrid fly
+# --seed 2 --planner guided.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 exec tools/pipeline.sh "$@"

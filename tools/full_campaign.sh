@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # tools/full_campaign.sh: the thesis's full campaign (ch. 5) in noisy-depth mode with the ewok planner:
 # 50 forests x 10 lines x 3 maps at 0.1 trees/m^2 and 1-3 m/s (7 500 runs), then at 0.05 trees/m^2 and
-# 3-5 m/s (4 500 runs); about 12 hours for the first part on 2 cores. It resumes: the runs finished so far are kept in
+# 3-5 m/s (4 500 runs); about 8 hours for the first part on 2 cores. It resumes: the runs finished so far are kept in
 # docs/results/campaign_full/<part>/runs.csv, each invocation goes on from there (`scrollgrid trials
 # --resume`) and, when stopped or done, copies its runs.csv back and plots the figures of what is
 # finished into docs/results/figures/campaign_full_<part>/.

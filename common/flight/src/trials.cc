@@ -226,6 +226,14 @@ Result<RowRun> parseRunRow(const std::string& line, const std::vector<TrialRun>&
   return out;
 }
 
+// The forest a run of the campaign flies through.
+Result<sim::Forest> forestOf(const TrialsConfig& config, const TrialRun& r) {
+  sim::ForestParams fp = config.flight.forest;
+  fp.density_per_m2 = config.density_per_m2;
+  fp.seed = r.forest_seed;
+  return sim::Forest::generate(fp);
+}
+
 }  // namespace
 
 Status TrialsConfig::validate() const {
@@ -418,10 +426,7 @@ Result<bool> TrialsJournal::passageOf(const TrialRun& r) {
   }
   // Whether any vehicle could fly the line within the planner's band of heights (sim::hasPassage: `no`
   // is certain), which tells impossible lines from planner failures.
-  sim::ForestParams fp = config_.flight.forest;
-  fp.density_per_m2 = config_.density_per_m2;
-  fp.seed = r.forest_seed;
-  Result<sim::Forest> forest = sim::Forest::generate(fp);
+  Result<sim::Forest> forest = forestOf(config_, r);
   if (!forest) return forest.status();
   sim::PassageParams pp;
   pp.radius_m = config_.flight.monitor.robot_radius_m;
@@ -436,10 +441,7 @@ Result<bool> TrialsJournal::passageOf(const TrialRun& r) {
 
 Status TrialsJournal::keepForest(const TrialRun& r) {
   if (forests_kept_.count(r.forest)) return Status::ok();
-  sim::ForestParams fp = config_.flight.forest;
-  fp.density_per_m2 = config_.density_per_m2;
-  fp.seed = r.forest_seed;
-  Result<sim::Forest> forest = sim::Forest::generate(fp);
+  Result<sim::Forest> forest = forestOf(config_, r);
   if (!forest) return forest.status();
   std::ostringstream trees;
   writeTreesCsv(trees, forest.value());

@@ -13,6 +13,7 @@ stereo:
 mapper:
   map: multires64x32L3@0.15
   keyframe_every: 20
+  scroll_ahead: true   # a scroll goes out before the image's rays are cast: the EDT starts on it meanwhile
 edt:
   map: multires64x32L3@0.15
   rate_hz: 40.0        # at most; in practice every delta (20 Hz)

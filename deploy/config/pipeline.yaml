@@ -12,6 +12,7 @@ stereo:                # matches the pairs of camera: sgbm (OpenCV StereoSGBM)
 mapper:
   map: multires64x32L3@0.15
   keyframe_every: 20   # a keyframe every second at 20 Hz
+  scroll_ahead: true   # a scroll goes out before the image's rays are cast: the EDT starts on it meanwhile
 edt:
   map: multires64x32L3@0.15
   rate_hz: 10.0        # the EDT's own rate; deltas in between are coalesced

@@ -74,8 +74,15 @@ sim::RunOutcome NodeChain::step() {
   report_.time_s = t;
   send("odometry", sim_.odometry(), [&](const msg::Odometry& m) { return planner_.onOdometry(m); });
   std::optional<MapperOutput> mapped;
+  const bool edt_runs = k % config_.edt_every == 0;
+  // A scroll sent ahead reaches the EDT first; on frames where the EDT runs it starts on it at once, as
+  // the service does while the mapper integrates (the run is held until the observations are in).
+  const MapperNode::AheadSink ahead = [&](const msg::MapDelta& d) {
+    send("map_delta", d, [&](const msg::MapDelta& m) { return edt_.onDelta(m); });
+    if (edt_runs) (void)edt_.update();
+  };
   send("disparity", sim_.renderDisparity(), [&](const msg::Disparity& m) -> Status {
-    Result<MapperOutput> out = mapper_.onDisparity(m);
+    Result<MapperOutput> out = mapper_.onDisparity(m, nullptr, ahead);
     if (!out) return out.status();
     mapped = std::move(out).value();
     return Status::ok();
@@ -98,7 +105,7 @@ sim::RunOutcome NodeChain::step() {
   if (!synced && edt_was_synced_) report_.out_of_sync_s += 1.0 / config_.camera_hz;
   edt_was_synced_ = edt_was_synced_ || synced;
 
-  if (k % config_.edt_every == 0) {
+  if (edt_runs) {
     if (planner_.needsFullField()) edt_.requestFullField();
     if (std::optional<msg::EdtUpdate> u = edt_.update()) {
       send("edt_update", *u, [&](const msg::EdtUpdate& m) { return planner_.onEdtUpdate(m); });

@@ -85,7 +85,8 @@ Status EdtNode::onDelta(const msg::MapDelta& message) {
     return fail(s);
   }
   last_seq_ = seq;
-  stamp_ns_ = std::max(stamp_ns_, message.header().stamp_ns());
+  observations_due_ = message.scroll_ahead();
+  if (!observations_due_) stamp_ns_ = std::max(stamp_ns_, message.header().stamp_ns());
   ++stats_.deltas;
   return Status::ok();
 }
@@ -100,6 +101,7 @@ Status EdtNode::onKeyframe(const msg::MapKeyframe& message, const std::vector<st
   batch_next_ = true;
   pending_.clear();
   last_seq_ = message.delta_seq();
+  observations_due_ = false;  // a keyframe follows a whole image
   epoch_ = message.mapper_epoch();
   stamp_ns_ = message.header().stamp_ns();
   // Replay what arrived meanwhile: deltas after the keyframe's, while they are consecutive.
@@ -114,9 +116,14 @@ Status EdtNode::onKeyframe(const msg::MapKeyframe& message, const std::vector<st
 
 std::optional<msg::EdtUpdate> EdtNode::update() {
   if (!synced_) return std::nullopt;
-  if (!batch_next_ && pending_.empty()) return std::nullopt;
+  const bool run = batch_next_ || !pending_.empty();
+  // Without new deltas, held runs go out once their image's observations are in (which changed nothing).
+  if (!run && !(held_ && !observations_due_)) return std::nullopt;
   edt::ChangeMask mask;
-  if (batch_next_ || !edt_.initialised()) {
+  if (!run) {
+    mask = std::move(*held_);
+    held_.reset();
+  } else if (batch_next_ || !edt_.initialised()) {
     if (Status s = edt_.computeBatch(mirror_); !s) {
       (void)fail(s);
       return std::nullopt;
@@ -132,23 +139,33 @@ std::optional<msg::EdtUpdate> EdtNode::update() {
     mask = std::move(m).value();
     if (mask.full) ++stats_.batches;
   }
-  batch_next_ = false;
-  stats_.last_scrolls = pending_.scrolls.size();
-  stats_.last_changes = pending_.changes.size();
-  stats_.last_blocks = mask.full ? mirror_.geometry().cellsPerLevel() : mask.changedBlocks();
-  stats_.last_edt = edt_.lastStats();
-  pending_.clear();
-  ++stats_.updates;
-  messages::EdtFrame frame;
   const grid::Geometry& geo = mirror_.geometry();
-  mask.coarsest_level = geo.numLevels() - 1;
-  mask.dims_cells = geo.dims();
-  mask.coarse_offset = geo.offset(geo.numLevels() - 1);
-  if (mask.blocks.size() != static_cast<std::size_t>(geo.dims().prod())) {
-    mask.blocks.assign(static_cast<std::size_t>(geo.dims().prod()), 1);  // a full mask flags everything
+  if (run) {
+    batch_next_ = false;
+    stats_.last_scrolls = pending_.scrolls.size();
+    stats_.last_changes = pending_.changes.size();
+    stats_.last_blocks = mask.full ? mirror_.geometry().cellsPerLevel() : mask.changedBlocks();
+    stats_.last_edt = edt_.lastStats();
+    pending_.clear();
+    ++stats_.updates;
+    mask.coarsest_level = geo.numLevels() - 1;
+    mask.dims_cells = geo.dims();
+    mask.coarse_offset = geo.offset(geo.numLevels() - 1);
+    if (mask.blocks.size() != static_cast<std::size_t>(geo.dims().prod())) {
+      mask.blocks.assign(static_cast<std::size_t>(geo.dims().prod()), 1);  // a full mask flags everything
+    }
   }
+  if (held_) mask.merge(*held_);
+  held_.reset();
+  if (observations_due_) {  // a scroll sent ahead: publish once the image's observations are in
+    held_ = std::move(mask);
+    ++stats_.held;
+    return std::nullopt;
+  }
+  ++stats_.published;
+  messages::EdtFrame frame;
   const bool periodic =
-      config_.full_every > 0 && (stats_.updates - 1) % static_cast<std::uint64_t>(config_.full_every) == 0;
+      config_.full_every > 0 && (stats_.published - 1) % static_cast<std::uint64_t>(config_.full_every) == 0;
   frame.patch = !mask.full && !full_next_ && !periodic;
   full_next_ = false;
   if (frame.patch) {
@@ -163,8 +180,8 @@ std::optional<msg::EdtUpdate> EdtNode::update() {
   }
   frame.mask = std::move(mask);
   msg::EdtUpdate out;
-  messages::fillHeader(out.mutable_header(), stamp_ns_, stats_.updates, "world", "edt");
-  out.set_edt_seq(stats_.updates);
+  messages::fillHeader(out.mutable_header(), stamp_ns_, stats_.published, "world", "edt");
+  out.set_edt_seq(stats_.published);
   messages::toProto(frame, &out);
   return out;
 }

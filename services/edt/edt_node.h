@@ -4,7 +4,9 @@
 // received since the last run. A gap in the delta sequence (or a delta that does not fit the mirror)
 // stops applying deltas until a keyframe arrives; deltas after the keyframe's are buffered and replayed,
 // so the mirror's cell states equal the mapper's again and the distances equal a batch EDT of the
-// mapper's grid (tests/services/pipeline_test.cc).
+// mapper's grid (tests/services/pipeline_test.cc). A scroll the mapper sent ahead of its image's
+// observations (msg::MapDelta::scroll_ahead) can be run at once; that update is held, not published,
+// and its change mask goes out merged into the next one, which reflects the image.
 
 #include <cstdint>
 #include <deque>
@@ -37,6 +39,8 @@ struct EdtNodeStats {
   std::uint64_t duplicates = 0;   // deltas at or before the last applied one, ignored
   std::uint64_t keyframes = 0;    // keyframes imported
   std::uint64_t updates = 0;      // EDT runs
+  std::uint64_t held = 0;         // of which on a scroll sent ahead, not published on their own
+  std::uint64_t published = 0;    // updates published (their edt_seq)
   std::uint64_t batches = 0;      // of which full recomputes
   std::uint64_t patches = 0;      // updates published as a patch
   std::uint64_t patch_cells = 0;  // distances in those patches
@@ -59,9 +63,12 @@ class EdtNode {
   void requestFullField() { full_next_ = true; }
   std::uint64_t lastDeltaSeq() const { return last_seq_; }
 
-  // Runs the EDT on the deltas applied since the last run; nullopt when out of sync or nothing changed.
-  // The update holds a patch or all distances (EdtNodeConfig::full_every).
+  // Runs the EDT on the deltas applied since the last run; nullopt when out of sync, nothing changed, or
+  // the last delta was a scroll sent ahead (the run is held: awaitingObservations()). The update holds a
+  // patch or all distances (EdtNodeConfig::full_every), and the changes of the held runs before it.
   std::optional<msg::EdtUpdate> update();
+  // The last delta applied was a scroll sent ahead: the image's observations are still to come.
+  bool awaitingObservations() const { return synced_ && observations_due_; }
 
   const occupancy::OccupancyGrid& mirror() const { return mirror_; }
   const edt::MultiresEdt& edt() const { return edt_; }
@@ -82,10 +89,12 @@ class EdtNode {
   bool batch_next_ = true;  // the next run recomputes everything (first run, after a keyframe)
   bool full_next_ = false;  // the next update carries all distances
   std::uint64_t last_seq_ = 0;
-  std::uint64_t epoch_ = 0;             // of the mapper the mirror follows
-  std::int64_t stamp_ns_ = 0;           // newest data the mirror reflects
-  edt::MapDelta pending_;               // applied to the mirror, not yet to the EDT
-  std::deque<msg::MapDelta> buffered_;  // received while waiting for a keyframe
+  std::uint64_t epoch_ = 0;              // of the mapper the mirror follows
+  std::int64_t stamp_ns_ = 0;            // newest data the mirror reflects
+  edt::MapDelta pending_;                // applied to the mirror, not yet to the EDT
+  bool observations_due_ = false;        // the last delta applied was sent ahead of its observations
+  std::optional<edt::ChangeMask> held_;  // changes of held runs, not yet published
+  std::deque<msg::MapDelta> buffered_;   // received while waiting for a keyframe
 };
 
 }  // namespace scrollgrid::services

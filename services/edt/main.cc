@@ -54,6 +54,42 @@ int main(int argc, char** argv) {
   std::vector<std::uint8_t> bulk;
   double edt_ms_sum = 0.0;
   int edt_runs = 0;
+  const auto takeDeltas = [&] {
+    for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(deltas, &health, &delta_msg_seq)) {
+      const bool was_synced = !node.value().needsKeyframe();
+      if (Status s = node.value().onDelta(d); !s) spdlog::warn("dropped a map delta: {}", s.message());
+      if (was_synced && node.value().needsKeyframe())
+        spdlog::warn("map delta gap before {}: waiting for a keyframe", d.delta_seq());
+    }
+  };
+  // Runs the EDT on what was applied; publishes the update unless it is held (edt_node.h).
+  const auto runUpdate = [&] {
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::uint64_t held = node.value().stats().held;
+    std::optional<msg::EdtUpdate> u = node.value().update();
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    if (node.value().stats().held > held) health.latency_ms["edt_ahead"].add(ms);
+    if (!u) return;
+    edt_ms_sum += ms;
+    health.latency_ms["edt_update"].add(ms);
+    if (ms > 8.0) {
+      const EdtNodeStats& st = node.value().stats();
+      spdlog::debug(
+          "slow update {}: {:.1f} ms ({:.1f} / {:.1f} / {:.1f} ms z/x/y), {} scrolls, {} changes, {} "
+          "blocks, {} vertices{}",
+          u->edt_seq(), ms, st.last_edt.pass_ms[0], st.last_edt.pass_ms[1], st.last_edt.pass_ms[2],
+          st.last_scrolls, st.last_changes, st.last_blocks, st.last_edt.vertices,
+          st.last_edt.batch ? ", batch" : "");
+    }
+    ++edt_runs;
+    const auto& distances = u->distances_m();  // valid until publishBulk clears it
+    (void)b.publishBulk(
+        updates, &*u,
+        {reinterpret_cast<const std::uint8_t*>(distances.data()), distances.size() * sizeof(float)},
+        node.value().edt().geometry().totalCells() * sizeof(float),
+        [](msg::EdtUpdate& m) { m.clear_distances_m(); });
+  };
   // Runs when deltas arrive, at most rate_hz times a second (deltas in between are coalesced).
   const auto step = [&] {
     for (const msg::MapKeyframe& k : takeMessages<msg::MapKeyframe>(keyframes, &health, &keyframe_msg_seq)) {
@@ -79,12 +115,7 @@ int main(int argc, char** argv) {
                    r.last_delta_seq(), r.reason());
       node.value().requestFullField();
     }
-    for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(deltas, &health, &delta_msg_seq)) {
-      const bool was_synced = !node.value().needsKeyframe();
-      if (Status s = node.value().onDelta(d); !s) spdlog::warn("dropped a map delta: {}", s.message());
-      if (was_synced && node.value().needsKeyframe())
-        spdlog::warn("map delta gap before {}: waiting for a keyframe", d.delta_seq());
-    }
+    takeDeltas();
     const auto now = std::chrono::steady_clock::now();
     if (node.value().needsKeyframe() && now - last_request >= std::chrono::milliseconds(500)) {
       last_request = now;
@@ -95,28 +126,17 @@ int main(int argc, char** argv) {
       r.set_reason(st.restarts > 0 ? "mapper restarted" : st.gaps > 0 ? "delta gap" : "start");
       (void)b.publish(requests, r);
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    if (std::optional<msg::EdtUpdate> u = node.value().update()) {
-      const double ms =
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      edt_ms_sum += ms;
-      health.latency_ms["edt_update"].add(ms);
-      if (ms > 8.0) {
-        const EdtNodeStats& st = node.value().stats();
-        spdlog::debug(
-            "slow update {}: {:.1f} ms ({:.1f} / {:.1f} / {:.1f} ms z/x/y), {} scrolls, {} changes, {} "
-            "blocks, {} vertices{}",
-            u->edt_seq(), ms, st.last_edt.pass_ms[0], st.last_edt.pass_ms[1], st.last_edt.pass_ms[2],
-            st.last_scrolls, st.last_changes, st.last_blocks, st.last_edt.vertices,
-            st.last_edt.batch ? ", batch" : "");
-      }
-      ++edt_runs;
-      const auto& distances = u->distances_m();  // valid until publishBulk clears it
-      (void)b.publishBulk(
-          updates, &*u,
-          {reinterpret_cast<const std::uint8_t*>(distances.data()), distances.size() * sizeof(float)},
-          node.value().edt().geometry().totalCells() * sizeof(float),
-          [](msg::EdtUpdate& m) { m.clear_distances_m(); });
+    runUpdate();
+    // A scroll sent ahead of its image's observations was run while the mapper integrates the image:
+    // the observations follow within the mapper's update time; finish the image with them.
+    const auto give_up = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
+    while (node.value().awaitingObservations() && !stopRequested() &&
+           std::chrono::steady_clock::now() < give_up) {
+      deltas.wait(static_cast<int>(std::max<long long>(
+          1, std::chrono::duration_cast<std::chrono::milliseconds>(give_up - std::chrono::steady_clock::now())
+                 .count())));
+      takeDeltas();
+      runUpdate();
     }
     if (now - last_health >= std::chrono::seconds(1)) {
       last_health = now;

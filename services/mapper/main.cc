@@ -26,7 +26,10 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   Result<ConfigSection> cfg = ConfigSection::load(app, "mapper", common);
   if (!cfg) return spdlog::error("{}", cfg.status().message()), 2;
-  cfg.value().read("map", &config.map, "--map").read("keyframe_every", &config.keyframe_every);
+  cfg.value()
+      .read("map", &config.map, "--map")
+      .read("keyframe_every", &config.keyframe_every)
+      .read("scroll_ahead", &config.scroll_ahead);
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   config.epoch = static_cast<std::uint64_t>(transport::nowNs());
   Result<MapperNode> node = MapperNode::create(config);
@@ -79,7 +82,9 @@ int main(int argc, char** argv) {
         }
       }
       const auto t0 = std::chrono::steady_clock::now();
-      Result<MapperOutput> out = node.value().onDisparity(d, d.has_bulk() ? &bulk : nullptr);
+      Result<MapperOutput> out =
+          node.value().onDisparity(d, d.has_bulk() ? &bulk : nullptr,
+                                   [&](const msg::MapDelta& ahead) { (void)b.publish(deltas, ahead); });
       health.latency_ms["map_update"].add(
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       if (!out) {

@@ -34,8 +34,20 @@ Status MapperNode::restore(const msg::MapKeyframe& keyframe) {
   return grid_.importState(state.value());
 }
 
+msg::MapDelta MapperNode::deltaMessage(const edt::MapDelta& delta, std::int64_t stamp_ns, bool scroll_ahead) {
+  msg::MapDelta out;
+  ++delta_seq_;
+  messages::fillHeader(out.mutable_header(), stamp_ns, delta_seq_, "world", "mapper");
+  out.set_delta_seq(delta_seq_);
+  out.set_mapper_epoch(config_.epoch);
+  out.set_scroll_ahead(scroll_ahead);
+  messages::toProto(grid_.geometry().config(), out.mutable_config());
+  messages::toProto(delta, grid_.geometry().numLevels(), &out);
+  return out;
+}
+
 Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
-                                             const std::vector<std::uint8_t>* bulk) {
+                                             const std::vector<std::uint8_t>* bulk, const AheadSink& ahead) {
   Result<messages::DisparityData> d = messages::fromProto(message, bulk);
   const auto reject = [&](const Status& s) -> Result<MapperOutput> {
     ++stats_.invalid;
@@ -56,8 +68,13 @@ Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
   // The grid is centred on the camera (the body is 0.1 m behind it; the difference is below a cell).
   Result<occupancy::ScrollReport> scrolled = grid_.scrollTo(d.value().world_T_camera.translation());
   if (!scrolled) return reject(scrolled.status());
+  const std::int64_t stamp_ns = message.header().stamp_ns();
   edt::MapDelta delta;
   delta.addScroll(scrolled.value());
+  if (config_.scroll_ahead && ahead && !delta.empty()) {
+    ahead(deltaMessage(delta, stamp_ns, true));
+    delta.clear();
+  }
   Result<occupancy::UpdateReport> updated = grid_.integrateDisparity(frame);
   if (updated) {
     delta.addUpdate(updated.value());
@@ -66,17 +83,11 @@ Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
     stats_.last_error = updated.status().message();
   }
   last_image_seq_ = seq;
-  last_image_stamp_ns_ = message.header().stamp_ns();
+  last_image_stamp_ns_ = stamp_ns;
   ++stats_.images;
   MapperOutput out;
-  ++delta_seq_;
-  messages::fillHeader(out.delta.mutable_header(), message.header().stamp_ns(), delta_seq_, "world",
-                       "mapper");
-  out.delta.set_delta_seq(delta_seq_);
-  out.delta.set_mapper_epoch(config_.epoch);
-  messages::toProto(grid_.geometry().config(), out.delta.mutable_config());
-  messages::toProto(delta, grid_.geometry().numLevels(), &out.delta);
-  if (keyframe_requested_ || delta_seq_ % static_cast<std::uint64_t>(config_.keyframe_every) == 0) {
+  out.delta = deltaMessage(delta, stamp_ns, false);
+  if (keyframe_requested_ || stats_.images % static_cast<std::uint64_t>(config_.keyframe_every) == 0) {
     keyframe_requested_ = false;
     out.keyframe_due = true;
     ++stats_.keyframes;

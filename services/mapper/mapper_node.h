@@ -1,11 +1,14 @@
 #pragma once
 // The mapper: owns the scrolling occupancy grid. Per disparity image it scrolls to the camera's body
 // position, integrates the image and emits a map delta (the scroll and the flipped cells) with a
-// consecutive delta sequence number; every keyframe_every deltas, and when asked, it also emits a
-// keyframe (the whole grid) so a consumer that lost deltas can resynchronise. No transport here: the
+// consecutive delta sequence number; with scroll_ahead, a scroll goes out as a delta of its own before
+// the integration, so that the EDT works on it while the mapper casts rays. Every keyframe_every images,
+// and when asked, it also emits a keyframe (the whole grid) so a consumer that lost deltas can
+// resynchronise. No transport here: the
 // service main moves the messages (services/mapper/main.cc), tests call the node directly.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 
 #include "scrollgrid/messages.pb.h"
@@ -16,7 +19,9 @@ namespace scrollgrid::services {
 
 struct MapperConfig {
   std::string map = "multires64x32L3@0.15";  // occupancy::parseGridSpec
-  int keyframe_every = 20;                   // deltas between periodic keyframes (1 s at 20 Hz)
+  int keyframe_every = 20;                   // images between periodic keyframes (1 s at 20 Hz)
+  // A scroll is sent ahead of the image's observations, as its own delta (msg::MapDelta::scroll_ahead).
+  bool scroll_ahead = true;
   std::uint64_t epoch = 1;  // identifies this mapper's run (the service sets its start time): consumers
                             // notice a restarted mapper, whose delta sequence starts again at 1
   Status validate() const;
@@ -42,9 +47,13 @@ class MapperNode {
   static Result<MapperNode> create(const MapperConfig& config);
 
   // One disparity message; the body position is the camera's (the grid is centred on it). An invalid
-  // message is counted and returns its reason; the grid is then unchanged.
+  // message is counted and returns its reason; the grid is then unchanged. With scroll_ahead and when
+  // the grid scrolls, `ahead` receives the scroll's delta before the image is integrated (without
+  // `ahead` the scroll goes out in the returned delta).
+  using AheadSink = std::function<void(const msg::MapDelta&)>;
   Result<MapperOutput> onDisparity(const msg::Disparity& message,
-                                   const std::vector<std::uint8_t>* bulk = nullptr);
+                                   const std::vector<std::uint8_t>* bulk = nullptr,
+                                   const AheadSink& ahead = {});
   // Restores the grid from a keyframe (a restarted mapper continues the map it had); the grid is
   // unchanged on error.
   Status restore(const msg::MapKeyframe& keyframe);
@@ -60,6 +69,8 @@ class MapperNode {
  private:
   MapperNode(const MapperConfig& config, occupancy::OccupancyGrid grid)
       : config_(config), grid_(std::move(grid)) {}
+  // The next delta message (the next sequence number) carrying delta.
+  msg::MapDelta deltaMessage(const edt::MapDelta& delta, std::int64_t stamp_ns, bool scroll_ahead);
 
   MapperConfig config_;
   occupancy::OccupancyGrid grid_;

@@ -107,6 +107,69 @@ TEST(Pipeline, PlannerFollowsPatchesAndCatchesUpAfterALostUpdate) {
   expectPlannerHasTheField(p);
 }
 
+// A scroll sent ahead of its image's observations (mapper.scroll_ahead): the EDT runs it at once but
+// publishes nothing until the observations are in; then one update, stamped with the image, carries
+// both runs' changes under the next edt_seq, and the planner's copy stays equal to the field.
+TEST(Pipeline, EdtHoldsARunOnAScrollSentAheadUntilItsImageIsIn) {
+  NodeChain p = NodeChain::create(smallChain(0.05, 3)).value();
+  while (p.frame() < 40) p.step();  // flying: the grid scrolls every few frames
+  double t = p.timeS();
+  const std::uint64_t held_before = p.edt().stats().held;
+  int holds = 0;
+  for (int frame = 0; frame < 60 && holds < 5; ++frame) {
+    t += 0.05;
+    p.sim().advanceTo(t);
+    const msg::Disparity d = p.sim().renderDisparity();
+    std::optional<msg::MapDelta> ahead;
+    Result<MapperOutput> out = p.mapper().onDisparity(d, nullptr, [&](const msg::MapDelta& m) { ahead = m; });
+    ASSERT_TRUE(out.isOk()) << out.status().message();
+    EXPECT_FALSE(out.value().delta.scroll_ahead());
+    EXPECT_EQ(out.value().delta.scrolls_size(), 0);
+    const std::uint64_t published = p.edt().stats().published;
+    if (ahead) {
+      ++holds;
+      EXPECT_TRUE(ahead->scroll_ahead());
+      EXPECT_GT(ahead->scrolls_size(), 0);
+      EXPECT_EQ(ahead->delta_seq() + 1, out.value().delta.delta_seq());
+      ASSERT_TRUE(p.edt().onDelta(*ahead).isOk());
+      EXPECT_TRUE(p.edt().awaitingObservations());
+      EXPECT_FALSE(p.edt().update().has_value());
+      EXPECT_EQ(p.edt().stats().published, published);
+    }
+    ASSERT_TRUE(p.edt().onDelta(out.value().delta).isOk());
+    EXPECT_FALSE(p.edt().awaitingObservations());
+    std::optional<msg::EdtUpdate> u = p.edt().update();
+    if (!u) continue;  // nothing changed in this image
+    EXPECT_EQ(u->header().stamp_ns(), d.header().stamp_ns());
+    EXPECT_EQ(u->edt_seq(), published + 1);
+    ASSERT_TRUE(p.planner().onEdtUpdate(*u).isOk());
+    expectPlannerHasTheField(p);
+  }
+  EXPECT_EQ(holds, 5);
+  EXPECT_EQ(p.edt().stats().held, held_before + holds);
+  EXPECT_EQ(p.planner().stats().skipped_patches, 0u);
+  expectMirrorsMapper(p);
+}
+
+// The chain with and without scrolls sent ahead: the same checks hold, held runs only with them.
+TEST(Pipeline, PlannerKeepsTheFieldWithAndWithoutScrollsSentAhead) {
+  for (bool ahead : {true, false}) {
+    SCOPED_TRACE(ahead);
+    ChainConfig c = smallChain(0.05, 3);
+    c.mapper.scroll_ahead = ahead;
+    NodeChain p = NodeChain::create(c).value();
+    while (p.frame() < 20 * 5) {
+      p.step();
+      if (p.frame() % 20 == 1) expectPlannerHasTheField(p);
+    }
+    EXPECT_EQ(p.edt().stats().held > 0, ahead);
+    EXPECT_EQ(p.planner().stats().skipped_patches, 0u);
+    EXPECT_EQ(p.edt().stats().gaps, 0u);
+    (void)p.edt().update();
+    expectMirrorsMapper(p);
+  }
+}
+
 TEST(Pipeline, EdtResynchronisesAfterLostDeltas) {
   ChainConfig c = smallChain(0.05, 4);
   c.faults["map_delta"].drop = 0.3;  // 30 % of deltas lost for 6 s

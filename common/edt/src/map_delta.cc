@@ -41,4 +41,25 @@ std::vector<std::uint8_t> ChangeMask::columns() const {
   return cols;
 }
 
+void ChangeMask::merge(const ChangeMask& earlier) {
+  if (full) return;
+  if (earlier.full) {
+    full = true;
+    blocks.assign(blocks.size(), 1);
+    return;
+  }
+  const Index3& d = earlier.dims_cells;
+  for (int x = 0; x < d.x(); ++x) {
+    for (int y = 0; y < d.y(); ++y) {
+      for (int z = 0; z < d.z(); ++z) {
+        const std::size_t i = (static_cast<std::size_t>(x) * d.y() + y) * d.z() + z;
+        if (!earlier.blocks[i]) continue;
+        const Index3 g = Index3(x, y, z) + earlier.coarse_offset - coarse_offset;
+        if ((g.array() < 0).any() || (g.array() >= dims_cells.array()).any()) continue;
+        blocks[(static_cast<std::size_t>(g.x()) * dims_cells.y() + g.y()) * dims_cells.z() + g.z()] = 1;
+      }
+    }
+  }
+}
+
 }  // namespace scrollgrid::edt

@@ -4,6 +4,8 @@
 
 #include "scrollgrid/edt/distance_patch.h"
 
+#include <optional>
+
 #include <gtest/gtest.h>
 
 #include "edt_test_util.h"
@@ -25,14 +27,36 @@ int countDifferences(const MultiresEdt& copy, const MultiresEdt& edt) {
   return differences;
 }
 
-TEST(DistancePatch, CopyFollowsTheTransformThroughRandomFlipsAndScrolls) {
+// Applies to grid a random scroll (mostly small, sometimes a jump) and up to 8 random flips; returns them.
+MapDelta randomStep(occupancy::OccupancyGrid* grid, std::mt19937_64& rng) {
+  std::uniform_int_distribution<int> step(-3, 3), jump(-30, 30), kind(0, 9), cell(0, 1 << 20);
+  MapDelta delta;
+  Index3 c0 = grid->geometry().centreCell();
+  c0 += kind(rng) == 0 ? Index3(jump(rng), jump(rng), 0) : Index3(step(rng), step(rng), step(rng) / 2);
+  delta.addScroll(grid->scrollToCentre(c0));
+  for (int f = 0; f < 8; ++f) {
+    const grid::Geometry& g = grid->geometry();
+    const int l = cell(rng) % g.numLevels();
+    const Index3 v =
+        g.cellAtGrid(l, Index3(cell(rng) % g.dims().x(), cell(rng) % g.dims().y(), cell(rng) % g.dims().z()));
+    if (!g.isActive(l, v)) continue;
+    const std::uint8_t value = cell(rng) % 2 ? kOcc : testing::kFree;
+    const occupancy::CellState before = grid->state(l, v);
+    EXPECT_TRUE(grid->setValue(l, v, value).isOk());
+    if (grid->state(l, v) != before) delta.changes.push_back({static_cast<std::int8_t>(l), v, value});
+  }
+  return delta;
+}
+
+// Per step, `parts` updates (each a random scroll and flips) whose masks are merged (ChangeMask::merge)
+// and sent as one patch: the copy follows the transform.
+void expectCopyFollows(int parts, std::uint64_t salt) {
   struct Case {
     Index3 dims;
     int levels;
   };
   const Case cases[] = {
       {Index3(16, 16, 8), 1}, {Index3(16, 16, 8), 2}, {Index3(16, 16, 8), 3}, {Index3(8, 8, 8), 4}};
-  std::uint64_t salt = 700;
   for (const Case& c : cases) {
     auto rng = test::seededRng(salt++);
     occupancy::OccupancyGrid grid = makeGrid(c.dims, c.levels, 0.15, Index3(2, -5, 1));
@@ -41,32 +65,55 @@ TEST(DistancePatch, CopyFollowsTheTransformThroughRandomFlipsAndScrolls) {
     ASSERT_TRUE(edt.computeBatch(grid).isOk());
     MultiresEdt copy = makeEdt(grid);
     ASSERT_TRUE(copy.importState(edt.exportState()).isOk());
-    std::uniform_int_distribution<int> step(-3, 3), jump(-30, 30), kind(0, 9), cell(0, 1 << 20);
     for (int k = 0; k < 50; ++k) {
-      MapDelta delta;
-      Index3 c0 = grid.geometry().centreCell();
-      c0 += kind(rng) == 0 ? Index3(jump(rng), jump(rng), 0) : Index3(step(rng), step(rng), step(rng) / 2);
-      delta.addScroll(grid.scrollToCentre(c0));
-      for (int f = 0; f < 8; ++f) {
-        const grid::Geometry& g = grid.geometry();
-        const int l = cell(rng) % c.levels;
-        const Index3 v = g.cellAtGrid(
-            l, Index3(cell(rng) % g.dims().x(), cell(rng) % g.dims().y(), cell(rng) % g.dims().z()));
-        if (!g.isActive(l, v)) continue;
-        const std::uint8_t value = cell(rng) % 2 ? kOcc : testing::kFree;
-        const occupancy::CellState before = grid.state(l, v);
-        ASSERT_TRUE(grid.setValue(l, v, value).isOk());
-        if (grid.state(l, v) != before) delta.changes.push_back({static_cast<std::int8_t>(l), v, value});
+      std::optional<ChangeMask> merged;
+      for (int part = 0; part < parts; ++part) {
+        Result<ChangeMask> mask = edt.update(grid, randomStep(&grid, rng));
+        ASSERT_TRUE(mask.isOk()) << mask.status().message();
+        ASSERT_FALSE(mask.value().full);
+        if (merged) mask.value().merge(*merged);
+        merged = std::move(mask).value();
       }
-      Result<ChangeMask> mask = edt.update(grid, delta);
-      ASSERT_TRUE(mask.isOk()) << mask.status().message();
-      ASSERT_FALSE(mask.value().full);
-      const std::vector<float> patch = edt.exportPatch(mask.value());
-      EXPECT_EQ(patch.size(), patchCellCount(edt.geometry(), mask.value()));
-      ASSERT_TRUE(copy.importPatch(edt.geometry().offsets(), mask.value(), patch).isOk());
+      const std::vector<float> patch = edt.exportPatch(*merged);
+      EXPECT_EQ(patch.size(), patchCellCount(edt.geometry(), *merged));
+      ASSERT_TRUE(copy.importPatch(edt.geometry().offsets(), *merged, patch).isOk());
       ASSERT_EQ(countDifferences(copy, edt), 0) << "L=" << c.levels << " step " << k;
     }
   }
+}
+
+TEST(DistancePatch, CopyFollowsTheTransformThroughRandomFlipsAndScrolls) { expectCopyFollows(1, 700); }
+
+// The EDT service's held runs (a scroll sent ahead, then the image's flips): merged masks, one patch.
+TEST(DistancePatch, MergedMasksOfSeveralUpdatesMakeOnePatch) { expectCopyFollows(3, 720); }
+
+TEST(DistancePatch, MergeKeepsBlocksInTheLaterWindowAndFullWins) {
+  ChangeMask earlier, later;
+  for (ChangeMask* m : {&earlier, &later}) {
+    m->coarsest_level = 2;
+    m->dims_cells = Index3(4, 3, 2);
+    m->blocks.assign(24, 0);
+  }
+  earlier.coarse_offset = Index3(10, 20, 30);
+  later.coarse_offset = Index3(11, 20, 29);  // the window moved +x and -z
+  const auto index = [](const Index3& g) { return (g.x() * 3 + g.y()) * 2 + g.z(); };
+  earlier.blocks[index(Index3(0, 1, 0))] = 1;  // block (10, 21, 30): left the window along x
+  earlier.blocks[index(Index3(2, 2, 1))] = 1;  // block (12, 22, 31): left it along z
+  earlier.blocks[index(Index3(3, 0, 0))] = 1;  // block (13, 20, 30): now at (2, 0, 1)
+  later.blocks[index(Index3(0, 0, 0))] = 1;
+  ChangeMask merged = later;
+  merged.merge(earlier);
+  EXPECT_EQ(merged.changedBlocks(), 2u);
+  EXPECT_TRUE(merged.blocks[index(Index3(0, 0, 0))]);
+  EXPECT_TRUE(merged.blocks[index(Index3(2, 0, 1))]);
+  EXPECT_TRUE(merged.covers(2, Index3(13, 20, 30)));
+  EXPECT_FALSE(merged.full);
+  ChangeMask full = earlier;
+  full.full = true;
+  merged.merge(full);
+  EXPECT_TRUE(merged.full);
+  EXPECT_TRUE(merged.covers(0, Index3(44, 80, 116)));
+  EXPECT_EQ(merged.changedBlocks(), 24u);
 }
 
 TEST(DistancePatch, DroppingAPatchLeavesTheCopyBehind) {

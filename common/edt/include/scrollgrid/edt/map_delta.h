@@ -50,6 +50,10 @@ struct ChangeMask {
   std::size_t changedBlocks() const;
   // Coarse columns (X, Y) holding a changed block: dims x * y bytes, index gx * dy + gy.
   std::vector<std::uint8_t> columns() const;
+  // Also flags what `earlier` flags (a mask of an update before this one, possibly before a scroll: its
+  // blocks that left this mask's window are dropped, they are no longer in the field). Both masks need
+  // their geometry (coarsest_level, dims_cells, coarse_offset); a full one makes the result full.
+  void merge(const ChangeMask& earlier);
 };
 
 }  // namespace scrollgrid::edt

@@ -69,19 +69,20 @@ int main(int argc, char** argv) {
     std::optional<msg::EdtUpdate> u = node.value().update();
     const double ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    if (node.value().stats().held > held) health.latency_ms["edt_ahead"].add(ms);
+    const bool was_held = node.value().stats().held > held;
+    if (was_held) health.latency_ms["edt_ahead"].add(ms);
+    if (ms > 5.0 && (u || was_held)) {
+      const EdtNodeStats& st = node.value().stats();
+      spdlog::debug(
+          "slow update: {:.1f} ms, {} ({:.1f} / {:.1f} / {:.1f} ms z/x/y), {} scrolls, {} changes, {} "
+          "blocks, {} vertices{}",
+          ms, u ? fmt::format("image {:.2f} s", messages::toS(u->header().stamp_ns())) : "held",
+          st.last_edt.pass_ms[0], st.last_edt.pass_ms[1], st.last_edt.pass_ms[2], st.last_scrolls,
+          st.last_changes, st.last_blocks, st.last_edt.vertices, st.last_edt.batch ? ", batch" : "");
+    }
     if (!u) return;
     edt_ms_sum += ms;
     health.latency_ms["edt_update"].add(ms);
-    if (ms > 8.0) {
-      const EdtNodeStats& st = node.value().stats();
-      spdlog::debug(
-          "slow update {}: {:.1f} ms ({:.1f} / {:.1f} / {:.1f} ms z/x/y), {} scrolls, {} changes, {} "
-          "blocks, {} vertices{}",
-          u->edt_seq(), ms, st.last_edt.pass_ms[0], st.last_edt.pass_ms[1], st.last_edt.pass_ms[2],
-          st.last_scrolls, st.last_changes, st.last_blocks, st.last_edt.vertices,
-          st.last_edt.batch ? ", batch" : "");
-    }
     ++edt_runs;
     const auto& distances = u->distances_m();  // valid until publishBulk clears it
     (void)b.publishBulk(

@@ -85,8 +85,13 @@ int main(int argc, char** argv) {
       Result<MapperOutput> out =
           node.value().onDisparity(d, d.has_bulk() ? &bulk : nullptr,
                                    [&](const msg::MapDelta& ahead) { (void)b.publish(deltas, ahead); });
-      health.latency_ms["map_update"].add(
-          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      health.latency_ms["map_update"].add(ms);
+      if (out && ms > 5.0) {
+        spdlog::debug("slow map update: {:.1f} ms, image {:.2f} s, {} changes", ms,
+                      messages::toS(d.header().stamp_ns()), out.value().delta.change_level_size());
+      }
       if (!out) {
         ++health.invalid;
         health.last_error = out.status().message();

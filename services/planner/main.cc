@@ -105,6 +105,10 @@ int main(int argc, char** argv) {
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
         plan_ms_sum += ms;
         health.latency_ms["plan_tick"].add(ms);
+        if (ms > 5.0) {
+          spdlog::debug("slow tick: {:.1f} ms, field of image {:.2f} s", ms,
+                        messages::toS(t->header().stamp_ns()));
+        }
         ++ticks;
         (void)b.publish(trajectories, *t);
         if (t->fallback() != "none") spdlog::info("tick {}: braking ({})", ticks, t->fallback());

@@ -158,8 +158,11 @@ int main(int argc, char** argv) {
       if (stamp <= last_planned_stamp) continue;
       last_planned_stamp = stamp;
       auto it = std::lower_bound(sent.begin(), sent.end(), std::make_pair(stamp, std::int64_t{0}));
-      if (it != sent.end() && it->first == stamp)
-        health.latency_ms["end_to_end"].add(static_cast<double>(transport::nowNs() - it->second) * 1e-6);
+      if (it != sent.end() && it->first == stamp) {
+        const double ms = static_cast<double>(transport::nowNs() - it->second) * 1e-6;
+        health.latency_ms["end_to_end"].add(ms);
+        if (ms > 15.0) spdlog::debug("slow end to end: {:.1f} ms, image {:.2f} s", ms, messages::toS(stamp));
+      }
     }
   };
   const auto period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(

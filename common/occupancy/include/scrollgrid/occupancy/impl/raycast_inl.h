@@ -240,7 +240,8 @@ int finestBresenham(const grid::Geometry& geometry, const FineRay& ray, int star
   };
 
   int level = start_level;
-  auto emit = [&](int ck, int cj, int cm) {
+  // Once per visited cell: inlined (the compiler does not always, and a call per cell costs a fifth).
+  auto emit = [&](int ck, int cj, int cm) __attribute__((always_inline)) {
     visit(level, fromRoles<K>(ck ^ flip_k, cj ^ flip_j, cm ^ flip_m));
   };
 

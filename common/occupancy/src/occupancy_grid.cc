@@ -238,7 +238,7 @@ void OccupancyGrid::castOne(const Point3& origin_m, const Point3& end_m, UpdateR
   Index3 end_cell;
   // The visitor runs once per cell along every ray: keep it inline.
   std::uint8_t* const flags = flags_.data();
-  const auto markMiss = [ this, flags ](int level, const Index3& cell) __attribute__((always_inline)) {
+  const auto markMiss = [&](int level, const Index3& cell) __attribute__((always_inline)) {
     const std::size_t i = geometry_.levelIndex(level, cell);
     if (flags[i] == 0) {
       flags[i] = kMissFlag;

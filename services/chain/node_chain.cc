@@ -79,7 +79,7 @@ sim::RunOutcome NodeChain::step() {
   // the service does while the mapper integrates (the run is held until the observations are in).
   const MapperNode::AheadSink ahead = [&](const msg::MapDelta& d) {
     send("map_delta", d, [&](const msg::MapDelta& m) { return edt_.onDelta(m); });
-    if (edt_runs) (void)edt_.update();
+    if (edt_runs && edt_.awaitingObservations()) (void)edt_.update();  // held: publishes nothing
   };
   send("disparity", sim_.renderDisparity(), [&](const msg::Disparity& m) -> Status {
     Result<MapperOutput> out = mapper_.onDisparity(m, nullptr, ahead);

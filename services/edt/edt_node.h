@@ -22,8 +22,9 @@ namespace scrollgrid::services {
 struct EdtNodeConfig {
   std::string map = "multires64x32L3@0.15";
   double truncation_m = 1.0;
-  int threads = 1;                        // threads sharing each EDT pass (edt::EdtOptions::threads)
-  std::size_t max_buffered_deltas = 400;  // while waiting for a keyframe (20 s at 20 Hz)
+  int threads = 1;  // threads sharing each EDT pass (edt::EdtOptions::threads)
+  std::size_t max_buffered_deltas =
+      400;  // while waiting for a keyframe (10-20 s at 20 Hz: 1-2 deltas an image)
   // Updates carry only the distances of the changed blocks (a patch); all distances after a full
   // recompute and when a consumer asks (requestFullField: it joined or missed an update); with
   // full_every > 0 also every full_every-th update (a full field costs about 10 ms more than a patch).

@@ -54,6 +54,7 @@ int main(int argc, char** argv) {
   std::vector<std::uint8_t> bulk;
   double edt_ms_sum = 0.0;
   int edt_runs = 0;
+  std::uint64_t waited_for_held = 0;  // the held run (EdtNodeStats::held) last waited for
   const auto takeDeltas = [&] {
     for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(deltas, &health, &delta_msg_seq)) {
       const bool was_synced = !node.value().needsKeyframe();
@@ -129,15 +130,24 @@ int main(int argc, char** argv) {
     }
     runUpdate();
     // A scroll sent ahead of its image's observations was run while the mapper integrates the image:
-    // the observations follow within the mapper's update time; finish the image with them.
-    const auto give_up = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
-    while (node.value().awaitingObservations() && !stopRequested() &&
-           std::chrono::steady_clock::now() < give_up) {
-      deltas.wait(static_cast<int>(std::max<long long>(
-          1, std::chrono::duration_cast<std::chrono::milliseconds>(give_up - std::chrono::steady_clock::now())
-                 .count())));
-      takeDeltas();
-      runUpdate();
+    // the observations follow within the mapper's update time; finish the image with them. (Deltas that
+    // arrived together are applied together: an image and the next one's scroll go out with the next.)
+    // Waited for at most 100 ms per held run: a mapper that died mid-image does not stall every step.
+    if (node.value().awaitingObservations() && node.value().stats().held != waited_for_held) {
+      waited_for_held = node.value().stats().held;
+      const auto give_up = std::chrono::steady_clock::now() + std::chrono::milliseconds(100);
+      while (node.value().awaitingObservations() && !stopRequested() &&
+             std::chrono::steady_clock::now() < give_up) {
+        deltas.wait(static_cast<int>(std::max<long long>(
+            1,
+            std::chrono::duration_cast<std::chrono::milliseconds>(give_up - std::chrono::steady_clock::now())
+                .count())));
+        takeDeltas();
+        runUpdate();
+      }
+      if (node.value().awaitingObservations())
+        spdlog::warn("no observations 100 ms after the scroll sent ahead of delta {}; held until they come",
+                     node.value().lastDeltaSeq());
     }
     if (now - last_health >= std::chrono::seconds(1)) {
       last_health = now;
@@ -146,7 +156,8 @@ int main(int argc, char** argv) {
                       {"gaps", static_cast<double>(s.gaps)},
                       {"mapper_restarts", static_cast<double>(s.restarts)},
                       {"keyframes", static_cast<double>(s.keyframes)},
-                      {"updates", static_cast<double>(s.updates)},
+                      {"updates", static_cast<double>(s.published)},
+                      {"held_runs", static_cast<double>(s.held)},
                       {"edt_ms_mean", edt_runs ? edt_ms_sum / edt_runs : 0.0},
                       {"patches", static_cast<double>(s.patches)},
                       {"synced", node.value().needsKeyframe() ? 0.0 : 1.0}};
@@ -158,14 +169,14 @@ int main(int argc, char** argv) {
   runOnData(deltas, std::chrono::milliseconds(static_cast<int>(1000.0 / rate_hz)),
             std::chrono::milliseconds(100), step);
   const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  spdlog::info(
-      "edt stopping: {} updates ({:.1f} Hz, mean {:.2f} ms), {} gaps, {} mapper restarts, {} keyframes",
-      node.value().stats().updates, node.value().stats().updates / std::max(up_s, 1e-9),
-      edt_runs ? edt_ms_sum / edt_runs : 0.0, node.value().stats().gaps, node.value().stats().restarts,
-      node.value().stats().keyframes);
   const EdtNodeStats& st = node.value().stats();
+  spdlog::info(
+      "edt stopping: {} updates published ({:.1f} Hz, mean {:.2f} ms) after {} runs ({} on scrolls sent "
+      "ahead), {} gaps, {} mapper restarts, {} keyframes",
+      st.published, st.published / std::max(up_s, 1e-9), edt_runs ? edt_ms_sum / edt_runs : 0.0, st.updates,
+      st.held, st.gaps, st.restarts, st.keyframes);
   spdlog::info("edt patches: {} of {} updates, {:.0f} distances each on average ({} in a full field)",
-               st.patches, st.updates, st.patches ? static_cast<double>(st.patch_cells) / st.patches : 0.0,
+               st.patches, st.published, st.patches ? static_cast<double>(st.patch_cells) / st.patches : 0.0,
                node.value().edt().geometry().totalCells());
   spdlog::info("edt latency: {}", latencySummary(health));
   if (!health.faults.empty()) spdlog::info("edt injected faults: {}", faultSummary(health));

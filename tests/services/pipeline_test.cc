@@ -139,7 +139,8 @@ TEST(Pipeline, EdtHoldsARunOnAScrollSentAheadUntilItsImageIsIn) {
     ASSERT_TRUE(p.edt().onDelta(out.value().delta).isOk());
     EXPECT_FALSE(p.edt().awaitingObservations());
     std::optional<msg::EdtUpdate> u = p.edt().update();
-    if (!u) continue;  // nothing changed in this image
+    if (ahead) ASSERT_TRUE(u.has_value());  // a held run always goes out with its image
+    if (!u) continue;                       // nothing changed in this image
     EXPECT_EQ(u->header().stamp_ns(), d.header().stamp_ns());
     EXPECT_EQ(u->edt_seq(), published + 1);
     ASSERT_TRUE(p.planner().onEdtUpdate(*u).isOk());
@@ -147,8 +148,57 @@ TEST(Pipeline, EdtHoldsARunOnAScrollSentAheadUntilItsImageIsIn) {
   }
   EXPECT_EQ(holds, 5);
   EXPECT_EQ(p.edt().stats().held, held_before + holds);
+  // An image whose observations change nothing (no valid pixel) after a scroll: the held run goes out.
+  bool blank_held = false;
+  for (int frame = 0; frame < 60 && !blank_held; ++frame) {
+    t += 0.05;
+    p.sim().advanceTo(t);
+    msg::Disparity d = p.sim().renderDisparity();
+    ASSERT_GT(d.disparity_px_size(), 0);
+    for (float& x : *d.mutable_disparity_px()) x = 0.0f;  // invalid: no ray
+    std::optional<msg::MapDelta> ahead;
+    Result<MapperOutput> out = p.mapper().onDisparity(d, nullptr, [&](const msg::MapDelta& m) { ahead = m; });
+    ASSERT_TRUE(out.isOk()) << out.status().message();
+    EXPECT_EQ(out.value().delta.change_level_size(), 0);
+    if (!ahead) {  // no scroll: nothing changed at all
+      ASSERT_TRUE(p.edt().onDelta(out.value().delta).isOk());
+      EXPECT_FALSE(p.edt().update().has_value());
+      continue;
+    }
+    ASSERT_TRUE(p.edt().onDelta(*ahead).isOk());
+    EXPECT_FALSE(p.edt().update().has_value());
+    ASSERT_TRUE(p.edt().onDelta(out.value().delta).isOk());
+    std::optional<msg::EdtUpdate> u = p.edt().update();
+    ASSERT_TRUE(u.has_value());
+    EXPECT_EQ(u->header().stamp_ns(), d.header().stamp_ns());
+    ASSERT_TRUE(p.planner().onEdtUpdate(*u).isOk());
+    expectPlannerHasTheField(p);
+    blank_held = true;
+  }
+  EXPECT_TRUE(blank_held);
   EXPECT_EQ(p.planner().stats().skipped_patches, 0u);
   expectMirrorsMapper(p);
+}
+
+// With the EDT and the planner on every frame (as deploy/config/latency.yaml), scrolls sent ahead change
+// when the EDT works, not what the planner gets: the deterministic chain flies the same with and without.
+TEST(Pipeline, ScrollsSentAheadDoNotChangeTheFlight) {
+  ChainReport reports[2];
+  for (bool ahead : {true, false}) {
+    ChainConfig c = smallChain(0.05, 3);
+    c.mapper.scroll_ahead = ahead;
+    c.edt_every = 1;
+    c.planner_every = 1;
+    c.timeout_s = 25.0;
+    NodeChain p = NodeChain::create(c).value();
+    reports[ahead] = p.run();
+    EXPECT_EQ(p.edt().stats().held > 0, ahead);
+    EXPECT_TRUE(p.checkSync().ok());
+  }
+  EXPECT_EQ(reports[0].outcome, reports[1].outcome);
+  EXPECT_EQ(reports[0].time_s, reports[1].time_s);
+  EXPECT_EQ(reports[0].ticks, reports[1].ticks);
+  EXPECT_EQ(reports[0].fallback_ticks, reports[1].fallback_ticks);
 }
 
 // The chain with and without scrolls sent ahead: the same checks hold, held runs only with them.

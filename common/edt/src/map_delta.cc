@@ -1,5 +1,7 @@
 #include "scrollgrid/edt/map_delta.h"
 
+#include "scrollgrid/base/check.h"
+
 namespace scrollgrid::edt {
 
 void MapDelta::addScroll(const occupancy::ScrollReport& report) {
@@ -42,6 +44,12 @@ std::vector<std::uint8_t> ChangeMask::columns() const {
 }
 
 void ChangeMask::merge(const ChangeMask& earlier) {
+  SCROLLGRID_CHECK(
+      earlier.full || (earlier.blocks.size() == static_cast<std::size_t>(earlier.dims_cells.prod()) &&
+                       earlier.coarsest_level == coarsest_level),
+      "ChangeMask::merge: the earlier mask's geometry does not match");
+  SCROLLGRID_CHECK(full || blocks.size() == static_cast<std::size_t>(dims_cells.prod()),
+                   "ChangeMask::merge: the mask has no geometry");
   if (full) return;
   if (earlier.full) {
     full = true;

@@ -1,5 +1,6 @@
 #include "scrollgrid/sim/camera.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -38,14 +39,16 @@ Eigen::Isometry3d cameraPose(const Point3& body_position_m, double body_yaw_rad,
 }
 
 std::vector<float> renderIdealDisparity(const Forest& forest, const occupancy::StereoCameraModel& camera,
-                                        const Eigen::Isometry3d& world_T_camera, double max_range_m) {
+                                        const Eigen::Isometry3d& world_T_camera, double max_range_m,
+                                        const std::optional<PixelBox>& only) {
   std::vector<float> out(static_cast<std::size_t>(camera.width_px) * camera.height_px,
                          std::numeric_limits<float>::quiet_NaN());
   const Eigen::Matrix3d r = world_T_camera.linear();
   const Point3 origin = world_T_camera.translation();
   const double fb = camera.focal_px * camera.baseline_m;
-  for (int v = 0; v < camera.height_px; ++v) {
-    for (int u = 0; u < camera.width_px; ++u) {
+  const PixelBox box = only.value_or(PixelBox{0, camera.width_px, 0, camera.height_px});
+  for (int v = std::max(box.v_begin, 0); v < std::min(box.v_end, camera.height_px); ++v) {
+    for (int u = std::max(box.u_begin, 0); u < std::min(box.u_end, camera.width_px); ++u) {
       const Eigen::Vector3d ray((u - camera.cx_px) / camera.focal_px, (v - camera.cy_px) / camera.focal_px,
                                 1.0);
       const double norm = ray.norm();

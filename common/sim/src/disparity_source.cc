@@ -75,6 +75,25 @@ bool insideSensorFov(const occupancy::StereoCameraModel& camera, int u, int v) {
   return x >= -0.5 && x <= ViSensor::kWidthPx - 0.5 && y >= -0.5 && y <= ViSensor::kHeightPx - 0.5;
 }
 
+PixelBox sensorFovBox(const occupancy::StereoCameraModel& camera, int margin_px) {
+  PixelBox box{camera.width_px, 0, camera.height_px, 0};
+  for (int v = 0; v < camera.height_px; ++v) {
+    for (int u = 0; u < camera.width_px; ++u) {
+      if (!insideSensorFov(camera, u, v)) continue;
+      box.u_begin = std::min(box.u_begin, u);
+      box.u_end = std::max(box.u_end, u + 1);
+      box.v_begin = std::min(box.v_begin, v);
+      box.v_end = std::max(box.v_end, v + 1);
+    }
+  }
+  if (box.u_begin >= box.u_end) return PixelBox{};  // nothing inside
+  box.u_begin = std::max(box.u_begin - margin_px, 0);
+  box.u_end = std::min(box.u_end + margin_px, camera.width_px);
+  box.v_begin = std::max(box.v_begin - margin_px, 0);
+  box.v_end = std::min(box.v_end + margin_px, camera.height_px);
+  return box;
+}
+
 std::vector<PixelClass> classifyPixels(std::span<const float> truth,
                                        const occupancy::StereoCameraModel& camera,
                                        const PixelClassParams& params) {
@@ -165,9 +184,10 @@ Status DisparityCameraConfig::validate() const {
 }
 
 std::vector<float> trueDisparity(const Forest& forest, const occupancy::StereoCameraModel& camera,
-                                 const Eigen::Isometry3d& world_T_camera) {
+                                 const Eigen::Isometry3d& world_T_camera,
+                                 const std::optional<PixelBox>& only) {
   const double max_range = camera.focal_px * camera.baseline_m / camera.min_disparity_px;
-  return renderIdealDisparity(forest, camera, world_T_camera, max_range);
+  return renderIdealDisparity(forest, camera, world_T_camera, max_range, only);
 }
 
 IdealDisparitySource::IdealDisparitySource(const Forest& forest, bool mask_outside_sensor_fov)
@@ -179,7 +199,8 @@ DisparityImage IdealDisparitySource::render(const Eigen::Isometry3d& world_T_cam
   DisparityImage img;
   img.camera = camera_;
   img.world_T_camera = world_T_camera;
-  img.disparity_px = trueDisparity(*forest_, camera_, world_T_camera);
+  img.disparity_px = trueDisparity(*forest_, camera_, world_T_camera,
+                                   mask_ ? std::optional<PixelBox>(sensorFovBox(camera_, 0)) : std::nullopt);
   if (mask_) maskOutsideFov(img.disparity_px, camera_);
   return img;
 }
@@ -230,13 +251,19 @@ NoisyDisparitySource::NoisyDisparitySource(const Forest& forest, const NoisyDisp
                                            std::uint64_t seed)
     : forest_(&forest), params_(params), rng_(seed) {
   camera_ = thesisDisparityCamera();
+  if (params_.classes.mask_outside_sensor_fov) {
+    // Full rows: the occlusion class reads everything to the right of a pixel in its row.
+    cast_ = sensorFovBox(camera_, 1);
+    cast_->u_begin = 0;
+    cast_->u_end = camera_.width_px;
+  }
 }
 
 DisparityImage NoisyDisparitySource::render(const Eigen::Isometry3d& world_T_camera) {
   DisparityImage img;
   img.camera = camera_;
   img.world_T_camera = world_T_camera;
-  img.disparity_px = corrupt(trueDisparity(*forest_, camera_, world_T_camera));
+  img.disparity_px = corrupt(trueDisparity(*forest_, camera_, world_T_camera, cast_));
   return img;
 }
 

@@ -381,6 +381,72 @@ TEST(NoisySource, IsRepeatablePerSeed) {
   EXPECT_TRUE(ia.frame().validate().isOk());
 }
 
+// The noisy source casts only the rows of the sensor's field of view and one row around it; what it draws
+// is bit for bit what the model draws from the truth of the whole image, pose after pose.
+TEST(NoisySource, CastingOnlyAroundTheSensorsViewDrawsTheSameImage) {
+  ForestParams fp;
+  fp.density_per_m2 = 0.2;
+  const Forest forest = Forest::generate(fp).value();
+  const Mission mission = makeMission(forest, {}).value();
+  DisparityCameraConfig cfg;
+  cfg.mode = DisparityMode::kNoisy;
+  cfg.seed = 5;
+  auto sut = makeDisparitySource(forest, cfg).value();
+  NoisyDisparityParams p = cfg.noisy;
+  p.classes.mask_outside_sensor_fov = true;
+  NoisyDisparitySource whole(forest, p, cfg.seed);
+  std::mt19937_64 rng = test::seededRng(11);
+  auto uniform = [&rng](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  int compared = 0;
+  for (int k = 0; k < 12; ++k) {
+    Eigen::Isometry3d body = Eigen::Isometry3d::Identity();
+    body.linear() = (Eigen::AngleAxisd(uniform(-M_PI, M_PI), Eigen::Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(uniform(-0.3, 0.3), Eigen::Vector3d::UnitY()))
+                        .toRotationMatrix();
+    body.translation() = mission.start_m + Point3(uniform(0, 20), uniform(-5, 5), uniform(-0.5, 2));
+    const Eigen::Isometry3d pose = cameraPoseFromBody(body);
+    const DisparityImage got = sut->render(pose);
+    const std::vector<float> want = whole.corrupt(trueDisparity(forest, sut->camera(), pose));
+    ASSERT_EQ(got.disparity_px.size(), want.size());
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      const float a = got.disparity_px[i], b = want[i];
+      ASSERT_TRUE(a == b || (std::isnan(a) && std::isnan(b))) << "pose " << k << " pixel " << i;
+      compared += std::isfinite(b);
+    }
+  }
+  EXPECT_GT(compared, 12 * 5000);
+}
+
+TEST(SensorFov, BoxHoldsThePixelsInsideGrownByTheMargin) {
+  const occupancy::StereoCameraModel thesis = thesisDisparityCamera();
+  const PixelBox b0 = sensorFovBox(thesis, 0), b1 = sensorFovBox(thesis, 1), b30 = sensorFovBox(thesis, 30);
+  EXPECT_EQ(b0.u_begin, 0);
+  EXPECT_EQ(b0.u_end, 160);
+  EXPECT_EQ(b0.v_begin, 9);
+  EXPECT_EQ(b0.v_end, 111);
+  EXPECT_EQ(b1.v_begin, 8);
+  EXPECT_EQ(b1.v_end, 112);
+  EXPECT_EQ(b30.v_begin, 0);  // clipped to the image
+  EXPECT_EQ(b30.v_end, 120);
+  // A wider image than the sensor's: columns are cut too, and the box is the tightest one.
+  occupancy::StereoCameraModel wide = thesis;
+  wide.width_px = 200;
+  wide.cx_px = 99.5;
+  const PixelBox w = sensorFovBox(wide, 0);
+  for (int v = 0; v < wide.height_px; ++v) {
+    for (int u = 0; u < wide.width_px; ++u) {
+      const bool in_box = u >= w.u_begin && u < w.u_end && v >= w.v_begin && v < w.v_end;
+      EXPECT_EQ(in_box, insideSensorFov(wide, u, v)) << u << " " << v;
+    }
+  }
+  EXPECT_GT(w.u_begin, 0);
+  EXPECT_LT(w.u_end, 200);
+  // Nothing inside: an empty box.
+  wide.cx_px = 1e4;
+  const PixelBox none = sensorFovBox(wide, 1);
+  EXPECT_GE(none.u_begin, none.u_end);
+}
+
 TEST(DisparitySource, ModesParseAndTheFactoryValidates) {
   EXPECT_EQ(parseDisparityMode("sgbm").value(), DisparityMode::kSgbm);
   EXPECT_EQ(parseDisparityMode("noisy").value(), DisparityMode::kNoisy);

@@ -10,6 +10,7 @@
 
 #include <array>
 #include <memory>
+#include <optional>
 #include <random>
 #include <span>
 #include <string_view>
@@ -19,6 +20,7 @@
 
 #include "scrollgrid/base/status.h"
 #include "scrollgrid/occupancy/camera.h"
+#include "scrollgrid/sim/camera.h"
 #include "scrollgrid/sim/forest.h"
 #include "scrollgrid/sim/sgbm.h"
 #include "scrollgrid/sim/stereo_renderer.h"
@@ -64,6 +66,10 @@ std::vector<PixelClass> classifyPixels(std::span<const float> truth,
                                        const PixelClassParams& params);
 // True where the centre of pixel (u, v) of `camera` projects inside the VI-Sensor's 752x480 image.
 bool insideSensorFov(const occupancy::StereoCameraModel& camera, int u, int v);
+// The smallest box holding every pixel inside the sensor's field of view, grown by margin_px on each side
+// and clipped to the image: the pixels worth casting when those outside are masked (a margin of one keeps
+// the neighbours that the edge classes and the noisy model's foreground read). Empty when none is inside.
+PixelBox sensorFovBox(const occupancy::StereoCameraModel& camera, int margin_px);
 
 // Quantiles at 5, 25, 50, 75 and 95 % of a distribution; sample() draws from the piecewise-linear inverse
 // CDF through them (constant below 5 % and above 95 %).
@@ -141,9 +147,11 @@ std::vector<float> thesisImageFromSgbm(std::span<const float> full, const Pinhol
 Result<std::unique_ptr<DisparitySource>> makeDisparitySource(const Forest& forest,
                                                              const DisparityCameraConfig& config);
 
-// The true disparity at camera's pixels: renderIdealDisparity limited to the camera's disparity range.
+// The true disparity at camera's pixels: renderIdealDisparity limited to the camera's disparity range (and
+// to the pixels of `only`, NaN elsewhere).
 std::vector<float> trueDisparity(const Forest& forest, const occupancy::StereoCameraModel& camera,
-                                 const Eigen::Isometry3d& world_T_camera);
+                                 const Eigen::Isometry3d& world_T_camera,
+                                 const std::optional<PixelBox>& only = std::nullopt);
 
 class IdealDisparitySource final : public DisparitySource {
  public:
@@ -194,6 +202,7 @@ class NoisyDisparitySource final : public DisparitySource {
   const Forest* forest_;
   NoisyDisparityParams params_;
   std::mt19937_64 rng_;
+  std::optional<PixelBox> cast_;  // the pixels whose truth corrupt() reads, when the rest are masked
 };
 
 }  // namespace scrollgrid::sim

@@ -13,6 +13,7 @@ mapper:
   map: multires64x32L3@0.15
   keyframe_every: 20   # a keyframe every second at 20 Hz
   scroll_ahead: true   # a scroll goes out before the image's rays are cast: the EDT starts on it meanwhile
+  vertical_deadband_m: 0.45   # the grid keeps its height while the camera stays within 0.45 m of its centre cell
 edt:
   map: multires64x32L3@0.15
   rate_hz: 10.0        # the EDT's own rate; deltas in between are coalesced

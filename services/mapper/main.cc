@@ -29,7 +29,8 @@ int main(int argc, char** argv) {
   cfg.value()
       .read("map", &config.map, "--map")
       .read("keyframe_every", &config.keyframe_every)
-      .read("scroll_ahead", &config.scroll_ahead);
+      .read("scroll_ahead", &config.scroll_ahead)
+      .read("vertical_deadband_m", &config.vertical_deadband_m);
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   config.epoch = static_cast<std::uint64_t>(transport::nowNs());
   Result<MapperNode> node = MapperNode::create(config);
@@ -118,15 +119,18 @@ int main(int argc, char** argv) {
       const MapperStats& s = node.value().stats();
       health.stats = {{"images", static_cast<double>(s.images)},
                       {"keyframes", static_cast<double>(s.keyframes)},
+                      {"scrolls", static_cast<double>(s.scrolls)},
+                      {"vertical_scrolls", static_cast<double>(s.vertical_scrolls)},
                       {"delta_seq", static_cast<double>(node.value().lastDeltaSeq())}};
       if (!s.last_error.empty()) health.last_error = s.last_error;
       b.publishHealth(health, std::chrono::duration<double>(now - started).count());
     }
   }
   const double up_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  spdlog::info("mapper stopping: {} images ({:.1f} Hz), {} invalid, {} keyframes",
-               node.value().stats().images, node.value().stats().images / std::max(up_s, 1e-9),
-               health.invalid, node.value().stats().keyframes);
+  const MapperStats& stats = node.value().stats();
+  spdlog::info("mapper stopping: {} images ({:.1f} Hz), {} invalid, {} keyframes, {} scrolls ({} along z)",
+               stats.images, stats.images / std::max(up_s, 1e-9), health.invalid, stats.keyframes,
+               stats.scrolls, stats.vertical_scrolls);
   spdlog::info("mapper latency: {}", latencySummary(health));
   if (!health.faults.empty()) spdlog::info("mapper injected faults: {}", faultSummary(health));
   if (!state_file.empty()) {  // stopped on purpose: nothing to continue, nothing left behind

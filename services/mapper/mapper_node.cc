@@ -5,7 +5,11 @@
 namespace scrollgrid::services {
 
 Status MapperConfig::validate() const {
-  if (Result<occupancy::GridSpec> s = occupancy::parseGridSpec(map); !s) return s.status();
+  Result<occupancy::GridSpec> spec = occupancy::parseGridSpec(map);
+  if (!spec) return spec.status();
+  occupancy::OccupancyGridOptions options = spec.value().options;
+  options.vertical_deadband_m = vertical_deadband_m;
+  if (Status s = options.validate(); !s) return Status::invalid("mapper: " + s.message());
   if (keyframe_every < 1 || keyframe_every > 100000)
     return Status::invalid("mapper: keyframe_every must be in [1, 100000]");
   return Status::ok();
@@ -13,8 +17,9 @@ Status MapperConfig::validate() const {
 
 Result<MapperNode> MapperNode::create(const MapperConfig& config) {
   if (Status s = config.validate(); !s) return s;
-  Result<occupancy::OccupancyGrid> grid =
-      occupancy::OccupancyGrid::create(occupancy::parseGridSpec(config.map).value().options);
+  occupancy::OccupancyGridOptions options = occupancy::parseGridSpec(config.map).value().options;
+  options.vertical_deadband_m = config.vertical_deadband_m;
+  Result<occupancy::OccupancyGrid> grid = occupancy::OccupancyGrid::create(options);
   if (!grid) return grid.status();
   return MapperNode(config, std::move(grid).value());
 }
@@ -68,6 +73,10 @@ Result<MapperOutput> MapperNode::onDisparity(const msg::Disparity& message,
   // The grid is centred on the camera (the body is 0.1 m behind it; the difference is below a cell).
   Result<occupancy::ScrollReport> scrolled = grid_.scrollTo(d.value().world_T_camera.translation());
   if (!scrolled) return reject(scrolled.status());
+  if (scrolled.value().moved()) {
+    ++stats_.scrolls;
+    stats_.vertical_scrolls += scrolled.value().old_centre.z() != scrolled.value().new_centre.z();
+  }
   const std::int64_t stamp_ns = message.header().stamp_ns();
   edt::MapDelta delta;
   delta.addScroll(scrolled.value());

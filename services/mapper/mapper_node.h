@@ -22,6 +22,9 @@ struct MapperConfig {
   int keyframe_every = 20;                   // images between periodic keyframes (1 s at 20 Hz)
   // A scroll is sent ahead of the image's observations, as its own delta (msg::MapDelta::scroll_ahead).
   bool scroll_ahead = true;
+  // The grid keeps its height while the camera stays this close to the centre cell
+  // (occupancy::OccupancyGridOptions::vertical_deadband_m); 0: centred on every cell crossed.
+  double vertical_deadband_m = 0.0;
   std::uint64_t epoch = 1;  // identifies this mapper's run (the service sets its start time): consumers
                             // notice a restarted mapper, whose delta sequence starts again at 1
   Status validate() const;
@@ -39,6 +42,8 @@ struct MapperStats {
   std::uint64_t invalid = 0;  // rejected images (bad message or update error)
   std::uint64_t dropped = 0;  // sequence gaps in the incoming images
   std::uint64_t keyframes = 0;
+  std::uint64_t scrolls = 0;           // images on which the grid scrolled
+  std::uint64_t vertical_scrolls = 0;  // of them, those that moved it along z
   std::string last_error;
 };
 

@@ -139,8 +139,10 @@ TEST(Pipeline, EdtHoldsARunOnAScrollSentAheadUntilItsImageIsIn) {
     ASSERT_TRUE(p.edt().onDelta(out.value().delta).isOk());
     EXPECT_FALSE(p.edt().awaitingObservations());
     std::optional<msg::EdtUpdate> u = p.edt().update();
-    if (ahead) ASSERT_TRUE(u.has_value());  // a held run always goes out with its image
-    if (!u) continue;                       // nothing changed in this image
+    if (ahead) {
+      ASSERT_TRUE(u.has_value());  // a held run always goes out with its image
+    }
+    if (!u) continue;  // nothing changed in this image
     EXPECT_EQ(u->header().stamp_ns(), d.header().stamp_ns());
     EXPECT_EQ(u->edt_seq(), published + 1);
     ASSERT_TRUE(p.planner().onEdtUpdate(*u).isOk());
@@ -218,6 +220,38 @@ TEST(Pipeline, PlannerKeepsTheFieldWithAndWithoutScrollsSentAhead) {
     (void)p.edt().update();
     expectMirrorsMapper(p);
   }
+}
+
+// A vertical deadband (mapper.vertical_deadband_m, as deploy/config/*.yaml) scrolls the grid along z
+// less often; the EDT's mirror and the planner's field still follow the mapper's grid exactly.
+TEST(Pipeline, VerticalDeadbandScrollsLessAlongZAndTheFieldFollows) {
+  std::uint64_t vertical[2] = {0, 0};
+  for (int with : {0, 1}) {
+    SCOPED_TRACE(with);
+    ChainConfig c = smallChain(0.05, 3);
+    c.mapper.vertical_deadband_m = with ? 0.45 : 0.0;
+    NodeChain p = NodeChain::create(c).value();
+    while (p.frame() < 20 * 8) {
+      p.step();
+      if (p.frame() % 20 == 1) expectPlannerHasTheField(p);
+    }
+    vertical[with] = p.mapper().stats().vertical_scrolls;
+    EXPECT_GT(p.mapper().stats().scrolls, 20u);
+    EXPECT_EQ(p.planner().stats().skipped_patches, 0u);
+    (void)p.edt().update();
+    expectMirrorsMapper(p);
+  }
+  EXPECT_LT(vertical[1], vertical[0]) << vertical[1] << " against " << vertical[0];
+}
+
+TEST(Pipeline, MapperRejectsAVerticalDeadbandBeyondAQuarterOfTheHeight) {
+  MapperConfig c;
+  c.vertical_deadband_m = 1.3;  // multires64x32L3@0.15: 32 x 0.15 m / 4 = 1.2 m
+  EXPECT_FALSE(MapperNode::create(c).isOk());
+  c.vertical_deadband_m = -0.1;
+  EXPECT_FALSE(MapperNode::create(c).isOk());
+  c.vertical_deadband_m = 1.2;
+  EXPECT_TRUE(MapperNode::create(c).isOk());
 }
 
 TEST(Pipeline, EdtResynchronisesAfterLostDeltas) {

@@ -69,6 +69,13 @@ OccupancyGridOptions OccupancyGridOptions::multires(const Index3& dims_cells, in
 Status OccupancyGridOptions::validate() const {
   if (Status s = grid.validate(); !s) return s;
   if (Status s = params.validate(); !s) return s;
+  const double max_deadband_m = grid.finest_cell_m * grid.dims_cells.z() / 4.0;
+  if (!(vertical_deadband_m >= 0.0 && vertical_deadband_m <= max_deadband_m)) {
+    std::ostringstream why;
+    why << "occupancy grid: vertical_deadband_m must be in [0, " << max_deadband_m
+        << "] (a quarter of the finest level's height), got " << vertical_deadband_m;
+    return Status::invalid(why.str());
+  }
   if (grid.num_levels > 1 && (params.free_below != kUnknown || params.occupied_above != kUnknown)) {
     return Status::invalid(
         "occupancy params: a multiresolution grid needs the state thresholds at 128 (eq. 3.6 keeps states "
@@ -118,7 +125,15 @@ Result<ScrollReport> OccupancyGrid::scrollTo(const Point3& robot_position_m) {
         << ") m is beyond the representable range of " << kMaxAbsFineCells * geometry_.finestCellM() << " m";
     return Status::invalid(why.str());
   }
-  return scrollToCentre(grid::fineCellOf(robot_position_m, geometry_.finestCellInv()));
+  Index3 c0 = grid::fineCellOf(robot_position_m, geometry_.finestCellInv());
+  if (options_.vertical_deadband_m > 0.0) {
+    const int current = geometry_.centreCell().z();
+    const double r0 = geometry_.finestCellM();
+    const double centre_z_m = (current + 0.5) * r0;
+    if (std::abs(robot_position_m.z() - centre_z_m) <= 0.5 * r0 + options_.vertical_deadband_m)
+      c0.z() = current;
+  }
+  return scrollToCentre(c0);
 }
 
 Result<Index3> OccupancyGrid::centreOfOffsets(const grid::LevelOffsets& offsets) const {

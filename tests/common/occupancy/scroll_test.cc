@@ -725,6 +725,52 @@ TEST(ScrollToPosition, CentresOnTheFineCellOfThePosition) {
   }
 }
 
+// With a vertical deadband the window keeps its height while the robot stays within it of the centre
+// cell, and is centred on the robot's cell as soon as it leaves; x and y always follow the robot. The
+// cells match the naive model scrolled to the same centres (any centre is a valid scroll).
+TEST(ScrollToPosition, VerticalDeadbandKeepsTheHeightUntilTheRobotLeavesIt) {
+  const Index3 dims(8, 8, 16);
+  OccupancyGridOptions options = OccupancyGridOptions::multires(dims, 3, kFinestCellM);
+  options.vertical_deadband_m = 0.45;
+  OccupancyGrid sut = OccupancyGrid::create(options).value();
+  NaiveGridModel model(configOf(dims, 3), ScrollPolicy::kRescue);
+  std::mt19937 rng(9u);
+  std::uniform_real_distribution<double> xy(-3.0, 3.0), dz(-0.3, 0.3);
+  double z = 1.0;
+  int kept = 0, followed = 0;
+  for (int i = 0; i < 200; ++i) {
+    ASSERT_TRUE(writeRandomCells(sut, model, rng, 4));
+    z += dz(rng);
+    const Point3 p(xy(rng), xy(rng), z);
+    const int before_z = sut.geometry().centreCell().z();
+    const double centre_z = (before_z + 0.5) * kFinestCellM;
+    const Index3 own = grid::fineCellOf(p, 1.0 / kFinestCellM);
+    ASSERT_TRUE(sut.scrollTo(p).isOk());
+    const Index3 c = sut.geometry().centreCell();
+    ASSERT_EQ(c.x(), own.x());
+    ASSERT_EQ(c.y(), own.y());
+    if (std::abs(z - centre_z) <= 0.5 * kFinestCellM + 0.45 - 1e-9) {
+      ASSERT_EQ(c.z(), before_z) << "z " << z;
+      kept += own.z() != before_z;
+    } else if (std::abs(z - centre_z) > 0.5 * kFinestCellM + 0.45 + 1e-9) {
+      ASSERT_EQ(c.z(), own.z()) << "z " << z;
+      followed += own.z() != before_z;
+    }
+    model.scrollToCentre(c);
+    const std::string diff = test_support::describeMismatches(model, sut);
+    ASSERT_TRUE(diff.empty()) << diff;
+  }
+  EXPECT_GT(kept, 50);      // crossings of a cell boundary that did not scroll
+  EXPECT_GT(followed, 10);  // departures that did
+
+  options.vertical_deadband_m = -0.1;
+  EXPECT_FALSE(OccupancyGrid::create(options).isOk());
+  options.vertical_deadband_m = kFinestCellM * 16 / 4 + 0.01;  // more than a quarter of the height
+  EXPECT_FALSE(OccupancyGrid::create(options).isOk());
+  options.vertical_deadband_m = kFinestCellM * 16 / 4;
+  EXPECT_TRUE(OccupancyGrid::create(options).isOk());
+}
+
 // ---------------------------------------------------------------------------------------------------------
 // State export and import.
 

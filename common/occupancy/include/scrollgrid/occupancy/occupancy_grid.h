@@ -30,6 +30,11 @@ struct OccupancyGridOptions {
   OccupancyParams params = OccupancyParams::multires();
   RayCaster caster = RayCaster::kFinestBresenham;
   ScrollPolicy scroll_policy = ScrollPolicy::kRescue;
+  // scrollTo keeps the window's height while the robot stays within this distance of the centre cell
+  // (along z only): a vehicle that bobs around a cell boundary at its flight altitude does not scroll
+  // every time it crosses it. 0 (the thesis): the robot's own finest cell is always the centre. At most a
+  // quarter of the finest level's height, so the robot stays well inside it.
+  double vertical_deadband_m = 0.0;
 
   // Baseline uniform grid of REFERENCE.md: one level, ewok occupancy parameters.
   static OccupancyGridOptions uniformBaseline(int dim_cells, double cell_m);
@@ -82,7 +87,8 @@ class OccupancyGrid {
   const OccupancyParams& params() const { return options_.params; }
 
   // --- scrolling (sec. 3.3, Algorithm 1) ---
-  // Centres every level on the robot's finest cell. Fails, leaving the grid unchanged, on a non-finite
+  // Centres every level on the robot's finest cell (along z, not while the robot is within
+  // vertical_deadband_m of the current centre cell). Fails, leaving the grid unchanged, on a non-finite
   // position or one beyond the representable range.
   Result<ScrollReport> scrollTo(const Point3& robot_position_m);
   // The same from the robot's finest cell; |c0| must be at most 2^28 per axis (checked, aborts otherwise).

@@ -224,6 +224,29 @@ TEST(Pipeline, PlannerKeepsTheFieldWithAndWithoutScrollsSentAhead) {
 
 // A vertical deadband (mapper.vertical_deadband_m, as deploy/config/*.yaml) scrolls the grid along z
 // less often; the EDT's mirror and the planner's field still follow the mapper's grid exactly.
+// deploy/config/latency.yaml's flight in the deterministic chain (forest seed 1, guided planner on every
+// field). The guided planner used to take the cheapest clear candidate even when it broke the dynamic
+// limits while another clear one kept them; such a swerve at 2.4 m/s (v_max 1.5) became the path that
+// braking then followed into a tree at 35.3 s. It now prefers a candidate within the limits.
+TEST(Pipeline, GuidedPlannerFliesTheLatencyForestToTheGoal) {
+  ChainConfig c;
+  c.sim.forest.seed = 1;
+  c.sim.forest.density_per_m2 = 0.05;
+  c.sim.forest.side_m = 30.0;
+  c.sim.max_velocity_m_s = 1.5;
+  c.sim.camera.mode = sim::DisparityMode::kNoisy;
+  c.planner.planner = "guided";
+  c.planner.max_velocity_m_s = 1.5;
+  c.planner.deterministic = true;
+  c.mapper.vertical_deadband_m = 0.45;
+  c.edt_every = 1;
+  c.planner_every = 1;
+  c.timeout_s = 80.0;
+  NodeChain p = NodeChain::create(c).value();
+  const ChainReport& r = p.run();
+  EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess) << "after " << r.time_s << " s";
+}
+
 TEST(Pipeline, VerticalDeadbandScrollsLessAlongZAndTheFieldFollows) {
   std::uint64_t vertical[2] = {0, 0};
   for (int with : {0, 1}) {

@@ -18,6 +18,7 @@ struct Candidate {
   CostBreakdown cost;
   double total = std::numeric_limits<double>::infinity();
   double clearance_m = -std::numeric_limits<double>::infinity();
+  bool within_limits = false;  // passes the dynamic-limit check (RecedingHorizonPlanner::peakDynamics)
   OptimizerOutcome outcome = OptimizerOutcome::kFailed;
   int source = kWarm;
 };
@@ -85,7 +86,9 @@ RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
     c.source = source;
     if (r.usable()) {
       c.total = cost_.total(x.data(), nullptr, &c.cost);
-      c.clearance_m = checkedClearanceM(cost_.windowPoints(x.data()), in.field);
+      const std::vector<Vector3> pts = cost_.windowPoints(x.data());
+      c.clearance_m = checkedClearanceM(pts, in.field);
+      c.within_limits = !peakDynamics(pts).beyond_limits;
     }
     c.x = std::move(x);
     cands.push_back(std::move(c));
@@ -148,16 +151,22 @@ RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
     if (!run(std::move(x), kRestart, 1, true)) break;
   }
 
-  // Choose: the cheapest clear candidate; the warm start unless beaten by switch_margin.
+  // Choose: the cheapest clear candidate within the dynamic limits, else the cheapest clear one (the base
+  // class refuses it for its limits unless braking is not clear either); the warm start unless beaten by
+  // switch_margin.
   const Candidate* best = nullptr;
-  for (const Candidate& c : cands) {
-    if (c.outcome == OptimizerOutcome::kFailed || c.clearance_m < min_clear) continue;
-    if (best == nullptr) {
-      best = &c;
-      continue;
+  for (const bool need_limits : {true, false}) {
+    for (const Candidate& c : cands) {
+      if (c.outcome == OptimizerOutcome::kFailed || c.clearance_m < min_clear) continue;
+      if (need_limits && !c.within_limits) continue;
+      if (best == nullptr) {
+        best = &c;
+        continue;
+      }
+      const double factor = best->source == kWarm ? 1.0 - guided_.switch_margin : 1.0;
+      if (c.total < factor * best->total) best = &c;
     }
-    const double factor = best->source == kWarm ? 1.0 - guided_.switch_margin : 1.0;
-    if (c.total < factor * best->total) best = &c;
+    if (best != nullptr) break;
   }
   if (best == nullptr) {  // nothing clear: the cheapest usable one (the base class will brake)
     for (const Candidate& c : cands) {

@@ -170,6 +170,20 @@ double RecedingHorizonPlanner::judgedClearanceM(const std::vector<double>& d) co
   return least;
 }
 
+RecedingHorizonPlanner::PeakDynamics RecedingHorizonPlanner::peakDynamics(
+    const std::vector<Vector3>& pts) const {
+  PeakDynamics p;
+  for (const Vector3& v : checkedSamples(pts, 1)) p.speed_m_s = std::max(p.speed_m_s, v.norm());
+  for (const Vector3& a : checkedSamples(pts, 2))
+    p.acceleration_m_s2 = std::max(p.acceleration_m_s2, a.norm());
+  const double k = options_.limit_tolerance;
+  const CostParams& c = options_.cost;
+  p.beyond_limits =
+      k > 0.0 && ((c.max_velocity_m_s > 0.0 && p.speed_m_s > k * c.max_velocity_m_s) ||
+                  (c.max_acceleration_m_s2 > 0.0 && p.acceleration_m_s2 > k * c.max_acceleration_m_s2));
+  return p;
+}
+
 FallbackReason RecedingHorizonPlanner::optimiseAndJudge(const SolveInput& in, TickReport* out) {
   SolveOutput sol = solve(in);
   out->optimizer_outcome = sol.outcome;
@@ -182,15 +196,9 @@ FallbackReason RecedingHorizonPlanner::optimiseAndJudge(const SolveInput& in, Ti
   // The safety checks: clearance, then the dynamic limits.
   const std::vector<double> distances = checkedDistancesM(pts, in.field);
   const double clearance = judgedClearanceM(distances);
-  double peak_v = 0.0, peak_a = 0.0;
-  for (const Vector3& v : checkedSamples(pts, 1)) peak_v = std::max(peak_v, v.norm());
-  for (const Vector3& a : checkedSamples(pts, 2)) peak_a = std::max(peak_a, a.norm());
-  out->planned_peak_speed_m_s = peak_v;
-  const double k = options_.limit_tolerance;
-  const CostParams& c = options_.cost;
-  const bool beyond_limits =
-      k > 0.0 && ((c.max_velocity_m_s > 0.0 && peak_v > k * c.max_velocity_m_s) ||
-                  (c.max_acceleration_m_s2 > 0.0 && peak_a > k * c.max_acceleration_m_s2));
+  const PeakDynamics peak = peakDynamics(pts);
+  out->planned_peak_speed_m_s = peak.speed_m_s;
+  const bool beyond_limits = peak.beyond_limits;
   if (clearance < options_.min_clearance_m && options_.brake_on_collision) return FallbackReason::kCollision;
   if (beyond_limits && clearance >= options_.min_clearance_m && brakingIsClear(in.field)) {
     // A clear plan beyond the limits is refused only where braking instead is clear too: a fast swerve

@@ -172,6 +172,13 @@ class RecedingHorizonPlanner : public Planner {
   // Samples of the checked span of the window with control points pts: from the first free segment to
   // the window's end or check_horizon_s, check_samples_per_segment per segment, of the given derivative.
   std::vector<Vector3> checkedSamples(const std::vector<Vector3>& pts, int derivative) const;
+  // Peak speed and acceleration over the checked span of the window with control points pts, and whether
+  // they exceed limit_tolerance times the cost's limits (the dynamic-limit check).
+  struct PeakDynamics {
+    double speed_m_s = 0.0, acceleration_m_s2 = 0.0;
+    bool beyond_limits = false;
+  };
+  PeakDynamics peakDynamics(const std::vector<Vector3>& pts) const;
   // The free points of window_ as a WindowCost vector.
   std::vector<double> currentFree() const;
   double firstFreeSegmentStartS() const {

@@ -193,14 +193,14 @@ std::vector<float> trueDisparity(const Forest& forest, const occupancy::StereoCa
 IdealDisparitySource::IdealDisparitySource(const Forest& forest, bool mask_outside_sensor_fov)
     : forest_(&forest), mask_(mask_outside_sensor_fov) {
   camera_ = thesisDisparityCamera();
+  if (mask_) cast_ = sensorFovBox(camera_, 0);
 }
 
 DisparityImage IdealDisparitySource::render(const Eigen::Isometry3d& world_T_camera) {
   DisparityImage img;
   img.camera = camera_;
   img.world_T_camera = world_T_camera;
-  img.disparity_px = trueDisparity(*forest_, camera_, world_T_camera,
-                                   mask_ ? std::optional<PixelBox>(sensorFovBox(camera_, 0)) : std::nullopt);
+  img.disparity_px = trueDisparity(*forest_, camera_, world_T_camera, cast_);
   if (mask_) maskOutsideFov(img.disparity_px, camera_);
   return img;
 }

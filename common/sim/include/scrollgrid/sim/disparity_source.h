@@ -162,6 +162,7 @@ class IdealDisparitySource final : public DisparitySource {
  private:
   const Forest* forest_;
   bool mask_;
+  std::optional<PixelBox> cast_;  // the sensor's view when the rest is masked
 };
 
 class SgbmDisparitySource final : public DisparitySource {

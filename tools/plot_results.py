@@ -198,29 +198,30 @@ def plot_trials(directory, figdir):
     fig.savefig(os.path.join(figdir, "jerk.png"), dpi=110, bbox_inches="tight")
     plt.close(fig)
 
-    # Fig. 5.5-5.8: paths of up to 25 successful runs in the forest with the most successes, per map.
+    # Fig. 5.5-5.8: paths of up to 25 successful runs in the forest with the most successes, per map, among
+    # the runs whose paths were recorded (a resumed campaign has the paths of part of its runs only).
+    paths_file = os.path.join(directory, "paths.csv")
+    if not os.path.exists(paths_file):
+        print("no %s: the path figures are left out" % paths_file)
+        print("wrote %s/{success,jerk}.png" % figdir)
+        return
+    successes = {int(r["run"]) for r in runs if r["success"] == "1"}
+    paths = defaultdict(list)
+    with open(paths_file, newline="") as f:  # streamed: a full campaign's file holds millions of rows
+        reader = csv.reader(f)
+        next(reader)
+        for row in reader:
+            if int(row[0]) in successes:
+                paths[int(row[0])].append((float(row[1]), float(row[2]), float(row[3]), float(row[4])))
     chosen = {}  # map -> (forest, runs)
     for m in maps:
-        ok = [r for r in runs if r["map"] == m and r["success"] == "1"]
+        ok = [r for r in runs if r["map"] == m and r["success"] == "1" and int(r["run"]) in paths]
         if ok:
             count = defaultdict(int)
             for r in ok:
                 count[r["forest"]] += 1
             forest = max(count, key=lambda f: (count[f], -int(f)))
             chosen[m] = (forest, [r for r in ok if r["forest"] == forest][:25])
-    paths_file = os.path.join(directory, "paths.csv")
-    if not os.path.exists(paths_file):
-        print("no %s: the path figures are left out" % paths_file)
-        print("wrote %s/{success,jerk}.png" % figdir)
-        return
-    wanted = {int(r["run"]) for _, rs in chosen.values() for r in rs}
-    paths = defaultdict(list)
-    with open(paths_file, newline="") as f:  # streamed: a full campaign's file holds millions of rows
-        reader = csv.reader(f)
-        next(reader)
-        for row in reader:
-            if int(row[0]) in wanted:
-                paths[int(row[0])].append((float(row[1]), float(row[2]), float(row[3]), float(row[4])))
     for m in maps:
         fig, ax = plt.subplots(figsize=(8, 7))
         if m in chosen:
@@ -232,7 +233,7 @@ def plot_trials(directory, figdir):
                 ax.plot([p[1] for p in pts], [p[2] for p in pts], lw=1.0, alpha=0.8)
             ax.set_title("%s: %d successful runs in forest %s" % (m, len(rs), forest))
         else:
-            ax.set_title("%s: no successful run" % m)
+            ax.set_title("%s: no successful run with a recorded path" % m)
         ax.set_aspect("equal")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")

@@ -10,7 +10,7 @@
                                      success.png   success fraction vs max velocity per map (Fig. 5.3)
                                      jerk.png      box plots of squared jerk vs max velocity (Fig. 5.4)
                                      paths_<map>.png  top-down paths of up to 25 successful runs of
-                                                   one forest per map (Fig. 5.5-5.8)
+                                                   one forest per map (Fig. 5.5-5.6)
   tools/plot_results.py soak DIR [--warmup-s S]
                                      DIR from tools/soak.sh (DIR/health.csv from `scrollgrid health`):
                                      a table per process of resident size after the warm-up and at the
@@ -198,7 +198,7 @@ def plot_trials(directory, figdir):
     fig.savefig(os.path.join(figdir, "jerk.png"), dpi=110, bbox_inches="tight")
     plt.close(fig)
 
-    # Fig. 5.5-5.8: paths of up to 25 successful runs in the forest with the most successes, per map, among
+    # Fig. 5.5-5.6: paths of up to 25 successful runs in the forest with the most successes, per map, among
     # the runs whose paths were recorded (a resumed campaign has the paths of part of its runs only).
     paths_file = os.path.join(directory, "paths.csv")
     if not os.path.exists(paths_file):

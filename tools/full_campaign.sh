@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # tools/full_campaign.sh: the thesis's full campaign (ch. 5) in noisy-depth mode with the ewok planner:
 # 50 forests x 10 lines x 3 maps at 0.1 trees/m^2 and 1-3 m/s (7 500 runs), then at 0.05 trees/m^2 and
-# 3-5 m/s (4 500 runs); about 8 hours for the first part on 2 cores. It resumes: the runs finished so far are kept in
+# 3-5 m/s (4 500 runs); about 11 and 1.5 hours on 2 cores. It resumes: the runs finished so far are kept in
 # docs/results/campaign_full/<part>/runs.csv, each invocation goes on from there (`scrollgrid trials
 # --resume`) and, when stopped or done, copies its runs.csv back and plots the figures of what is
 # finished into docs/results/figures/campaign_full_<part>/.
@@ -26,13 +26,17 @@ if [[ $no_build == 0 ]]; then
 fi
 bin="$root/${SCROLLGRID_BUILD_DIR:-build}/bin/scrollgrid"
 
-# Copies a part's finished runs into docs and plots them (also when interrupted).
+# Copies a part's finished runs and their forests' trees into docs and plots them (also when interrupted).
 keep() {
   local part=$1 work=results/campaign_full/$1 kept=docs/results/campaign_full/$1
   [[ -f $work/runs.csv ]] || return 0
   mkdir -p "$kept"
   cp "$work/runs.csv" "$work/campaign.txt" "$kept/"
   [[ -f $work/summary.json ]] && cp "$work/summary.json" "$kept/"
+  if compgen -G "$work/forests/*.csv" > /dev/null; then
+    mkdir -p "$kept/forests"
+    cp "$work"/forests/*.csv "$kept/forests/"
+  fi
   /usr/bin/python3 tools/plot_results.py trials "$work" --out "docs/results/figures/campaign_full_$part" || true
   echo "== $part: $(($(wc -l < "$kept/runs.csv") - 1)) runs kept in $kept"
 }

@@ -23,6 +23,9 @@ constexpr int kCrossB[3] = {0, 1, 0};
 constexpr int kCrossC[3] = {1, 2, 2};
 // The coarse scan-axis cells whose inputs may be finite, for processInterval: all of them.
 constexpr std::array<int, 2> kAllInputs = {std::numeric_limits<int>::min(), std::numeric_limits<int>::max()};
+// The output positions processInterval computes: all of its interval's.
+constexpr std::array<double, 2> kAllOutputs = {-std::numeric_limits<double>::infinity(),
+                                               std::numeric_limits<double>::infinity()};
 
 Index3 axisVector(int a, int va, int b, int vb, int c, int vc) {
   Index3 v(0, 0, 0);
@@ -195,6 +198,20 @@ int MultiresEdt::collectLines(Worker& wk, int pass, int gb, int gc) {
   wk.packs.clear();
   if (packing) std::fill(wk.pack_cell.begin(), wk.pack_cell.end(), -1);
   visit(visit, 0, top, gb, gc);
+  // A subtree's lines are consecutive: a line is the first of its level and kind below an ancestor
+  // when the previous such line has another ancestor there.
+  std::array<std::array<int, 2>, grid::kMaxLevels> previous;
+  for (auto& p : previous) p = {-1, -1};
+  for (int li = 0; li < count; ++li) {
+    Line& line = wk.lines[li];
+    int& prev = previous[line.level][line.own ? 1 : 0];
+    line.writes_ancestor = 0;
+    for (int j = line.level + 1; j <= top; ++j) {
+      if (prev < 0 || wk.lines[prev].cross_slab[j] != line.cross_slab[j])
+        line.writes_ancestor = static_cast<std::uint8_t>(line.writes_ancestor | (1 << j));
+    }
+    prev = li;
+  }
   if (!packing) return count;
   for (int j = 0; j < top; ++j) {
     const int s = top - j, side = 1 << s, width = side >= 4 ? 4 : 2;
@@ -316,8 +333,8 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
     for (int gc = o[c]; gc < o[c] + d[c]; ++gc) {
       if (!sparse) {
         const int n = collectLines(wk, pass, gb, gc);
-        processInterval(wk, pass, n, gb, gc, o[a], o[a] + d[a] - 1, kAllInputs, occupancy, in, out, compare,
-                        local, false);
+        processInterval(wk, pass, n, gb, gc, o[a], o[a] + d[a] - 1, kAllInputs, kAllOutputs, occupancy, in,
+                        out, compare, local, false);
         continue;
       }
       std::uint8_t& column = columns[gc & (d[c] - 1)];
@@ -330,6 +347,7 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
         return col_base + static_cast<std::size_t>((o[a] + i) & (d[a] - 1)) * a_stride;
       };
       const int dil = dilation_cells_[a];
+      const double trunc_m = options_.truncation_m, coarse_m = g.finestCellM() * (1 << top);
       std::uint64_t* bits = indicator_[pass].data() +
                             (static_cast<std::size_t>(gb & (d[b] - 1)) * d[c] + (gc & (d[c] - 1))) * words;
       // The group's lines, collected when an interval needs them (an x-pass fill does not).
@@ -353,8 +371,15 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
           for (int k = i - dil; k <= e + dil && fill; ++k) fill = (fin[at(k)] & 3) == 0;
         }
         if (!fill) {
-          processInterval(wk, pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, occupancy, in, out,
-                          compare, local, false);
+          // Only the outputs within T of a marked cell can change: those of the dilated cells farther
+          // than T from every marked one keep their values.
+          int first_mark = i, last_mark = e;
+          while (wk.marks[first_mark] != 2) ++first_mark;
+          while (wk.marks[last_mark] != 2) --last_mark;
+          const std::array<double, 2> outputs = {first_mark * coarse_m - trunc_m - 1e-6,
+                                                 (last_mark + 1) * coarse_m + trunc_m + 1e-6};
+          processInterval(wk, pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, outputs, occupancy,
+                          in, out, compare, local, false);
         } else {
           if (i - dil < 0 || e + dil >= d[a]) {
             for (int k = i; k <= e; ++k) wk.stats.face_filled_blocks += wk.marks[k] == 2 ? 1 : 0;
@@ -370,8 +395,8 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
               setFinite(wk, pass, g.wrapIndex(block), false);
             }
           } else {
-            processInterval(wk, pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, nullptr, in, out,
-                            compare, local, true);
+            processInterval(wk, pass, groupLines(), gb, gc, o[a] + i, o[a] + e, kAllInputs, kAllOutputs,
+                            nullptr, in, out, compare, local, true);
           }
         }
       };
@@ -439,8 +464,8 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
       // are never read again as inputs of a later interval of the same group. Unmarked cells have T^2
       // inputs (no obstacle for the z pass): only the marked ones are read.
       const std::array<int, 2> inputs = {o[a] + first_mark, o[a] + last_mark};
-      processInterval(wk, pass, groupLines(), gb, gc, o[a] + first, o[a] + last, inputs, occupancy, in, out,
-                      compare, local, false);
+      processInterval(wk, pass, groupLines(), gb, gc, o[a] + first, o[a] + last, inputs, kAllOutputs,
+                      occupancy, in, out, compare, local, false);
     }
     if (local) copyRow(pass, gb, wk.local.data(), out, false);
   };
@@ -549,8 +574,9 @@ void MultiresEdt::copyRow(int pass, int gb, const float* from, float* to, bool t
 }
 
 void MultiresEdt::processInterval(Worker& wk, int pass, int num_lines, int gb, int gc, int a0, int a1,
-                                  std::array<int, 2> inputs, const std::uint8_t* occupancy, const float* in,
-                                  float* out, bool compare, bool local, bool fill) {
+                                  std::array<int, 2> inputs, std::array<double, 2> outputs,
+                                  const std::uint8_t* occupancy, const float* in, float* out, bool compare,
+                                  bool local, bool fill) {
   const grid::Geometry& g = geometry_;
   const int a = kScanAxis[pass];
   const int top = g.coarsestLevel();
@@ -573,6 +599,7 @@ void MultiresEdt::processInterval(Worker& wk, int pass, int num_lines, int gb, i
   };
   std::array<std::array<Range, 3>, grid::kMaxLevels> ranges;
   std::array<std::uint8_t, grid::kMaxLevels> have{};
+  const bool clipped = outputs != kAllOutputs;
   auto rangesFor = [&](int k) -> const std::array<Range, 3>& {
     if (have[k]) return ranges[k];
     have[k] = 1;
@@ -582,10 +609,16 @@ void MultiresEdt::processInterval(Worker& wk, int pass, int num_lines, int gb, i
     const int in_c_lo = coarseBegin(inputs[0]), in_c_hi = coarseBegin(inputs[1] + 1LL);
     const int seg_lo[3] = {t.own_lo, t.virt_lo[0], t.virt_lo[1]};
     const int seg_hi[3] = {t.own_hi, t.virt_hi[0], t.virt_hi[1]};
+    // The outputs at positions in `outputs` (partition points of the sorted positions).
+    const auto pb = t.pos_m.begin();
+    const int p_lo =
+        clipped ? static_cast<int>(std::lower_bound(pb + c_lo, pb + c_hi, outputs[0]) - pb) : c_lo;
+    const int p_hi =
+        clipped ? static_cast<int>(std::upper_bound(pb + p_lo, pb + c_hi, outputs[1]) - pb) : c_hi;
     for (int q = 0; q < 3; ++q) {
       Range& r = ranges[k][q];
-      r.out_lo = std::max(seg_lo[q], c_lo);
-      r.out_hi = std::min(seg_hi[q], c_hi);
+      r.out_lo = std::max(seg_lo[q], p_lo);
+      r.out_hi = std::min(seg_hi[q], p_hi);
       if (r.out_lo >= r.out_hi) {
         r = {0, 0, 0, 0};
         continue;
@@ -599,33 +632,39 @@ void MultiresEdt::processInterval(Worker& wk, int pass, int num_lines, int gb, i
   // Calls fn(level, begin, end) for the runs of one level covering [lo, hi).
   auto forRuns = [](const LineTemplate& t, int lo, int hi, auto&& fn) {
     const int nr = static_cast<int>(t.run_level.size());
-    for (int r = 0; r < nr; ++r) {
-      const int b = std::max(lo, t.run_begin[r]), e = std::min(hi, t.run_begin[r + 1]);
-      if (b < e) fn(t.run_level[r], b, e);
-    }
+    const int* begin = t.run_begin.data();
+    int r = 0;
+    while (r < nr && begin[r + 1] <= lo) ++r;
+    for (; r < nr && begin[r] < hi; ++r)
+      fn(t.run_level[r], std::max(lo, begin[r]), std::min(hi, begin[r + 1]));
   };
 
   // Calls fn(line, t, level, begin, end) for every run of output vertices of the group's lines (own
-  // or virtual ranges), or only for the merged ones (shared cells, written through the merge buffer).
+  // or virtual ranges), or only for the merged ones (shared cells, written through the merge buffer);
+  // an ancestor's cells once per level and kind of line below it (Line::writes_ancestor).
   auto forOutputRuns = [&](bool merged_only, auto&& fn) {
     for (int li = 0; li < num_lines; ++li) {
       const Line& line = wk.lines[li];
+      if (merged_only && line.leaf && line.writes_ancestor == 0) continue;
       const LineTemplate& t = templates_[pass][line.level];
       const auto& rs = rangesFor(line.level);
       for (int q = line.own ? 0 : 1; q < (line.own ? 1 : 3); ++q) {
         forRuns(t, rs[q].out_lo, rs[q].out_hi, [&](int j, int b, int e) {
-          if (merged_only && line.leaf && j == line.level) return;  // written directly
+          if (merged_only && line.leaf && j == line.level) return;            // written directly
+          if (j != line.level && !((line.writes_ancestor >> j) & 1)) return;  // by another line
           fn(line, t, j, b, e);
         });
       }
     }
   };
   const bool track_finite = compare && pass < 2 && track_finite_;
+  // A block whose outputs were not all computed (clipped) keeps its flag when it had a finite value.
   auto finishFinite = [&] {
     if (!track_finite) return;
     const int b = kCrossB[pass], c = kCrossC[pass];
     for (int va = a0; va <= a1; ++va) {
-      setFinite(wk, pass, g.wrapIndex(axisVector(a, va, b, gb, c, gc)), wk.finite_a[va - oa] != 0);
+      const std::size_t w = g.wrapIndex(axisVector(a, va, b, gb, c, gc));
+      setFinite(wk, pass, w, wk.finite_a[va - oa] != 0 || (clipped && (finite_[pass][w] & 1)));
       wk.finite_a[va - oa] = 0;
     }
   };

@@ -148,6 +148,9 @@ class MultiresEdt {
     int level = 0;
     bool own = true;   // false: a virtual line of a covered cross-section, for its far cells
     bool leaf = true;  // no finer lines below: its own-level cells are written directly, not merged
+    // Bit j (> level): the first line of its level and kind (own) below its level-j ancestor, which
+    // resets and writes that ancestor's cells for all of them (the others' ranges are the same).
+    std::uint8_t writes_ancestor = 0;
     std::array<std::uint32_t, grid::kMaxLevels> cross_mem{};    // wrapped cross part per level >= level
     std::array<std::uint32_t, grid::kMaxLevels> cross_pad{};    // the same in the padded per-axis grids
     std::array<std::uint32_t, grid::kMaxLevels> cross_slab{};   // slab row start per level >= level
@@ -197,12 +200,14 @@ class MultiresEdt {
   void markObstacleBlocks(const std::uint8_t* occupancy);
   // Sets every slot of every level inside coarsest cell `block` to T^2 in a per-axis grid.
   void fillBlock(const Index3& block, float* out);
-  // Scans the lines of group (gb, gc) for the outputs in coarse cells [a0, a1] along the scan axis,
-  // reading inputs within T of them, only in coarse cells [inputs[0], inputs[1]] (the others are known
-  // to be T^2). fill: every input is T^2; the outputs are set to T^2 without a scan.
+  // Scans the lines of group (gb, gc) for the outputs in coarse cells [a0, a1] along the scan axis
+  // whose positions (LineTemplate::pos_m) are in [outputs[0], outputs[1]], reading inputs within T of
+  // them, only in coarse cells [inputs[0], inputs[1]] (the others are known to be T^2). fill: every
+  // input is T^2; the outputs are set to T^2 without a scan.
   void processInterval(Worker& wk, int pass, int num_lines, int gb, int gc, int a0, int a1,
-                       std::array<int, 2> inputs, const std::uint8_t* occupancy, const float* in, float* out,
-                       bool compare, bool local, bool fill);
+                       std::array<int, 2> inputs, std::array<double, 2> outputs,
+                       const std::uint8_t* occupancy, const float* in, float* out, bool compare, bool local,
+                       bool fill);
   // Batch x and y passes: copies the cells of coarse cross row gb between a grid and wk.local, where the
   // scan axis is contiguous (level-major, then cross b, cross c, scan axis).
   void copyRow(int pass, int gb, const float* from, float* to, bool to_local);

@@ -48,7 +48,7 @@ struct Entry {
 
 }  // namespace
 
-void MultiresEdt::buildTemplates() {
+void MultiresEdt::buildTemplates(std::array<bool, 3> axes) {
   const grid::Geometry& g = geometry_;
   const int top = g.coarsestLevel();
   const Index3& d = g.dims();
@@ -56,6 +56,7 @@ void MultiresEdt::buildTemplates() {
   std::vector<Entry> entries;
   for (int pass = 0; pass < 3; ++pass) {
     const int a = kScanAxis[pass];
+    if (!axes[a]) continue;
     const long long outer_lo2 = 2LL * g.fineLo(top)[a];
     for (int k = 0; k <= top; ++k) {
       entries.clear();
@@ -255,6 +256,33 @@ void MultiresEdt::mark(Worker& wk, int pass, const Index3& coarse) {
     word |= bit;
     columns_[pass][col] = 1;
   }
+}
+
+void MultiresEdt::markBlocks(const grid::Box& box) {
+  // mark() for every cell of the box and pass, by group column: one columns_ flag per column.
+  const grid::Geometry& g = geometry_;
+  const Index3& d = g.dims();
+  const grid::Box cells = box.intersect(grid::windowBox(g.offset(g.coarsestLevel()), d));
+  if (cells.empty()) return;
+  Worker& wk = workers_[0];
+  for (int pass = 0; pass < 3; ++pass) {
+    const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
+    for (int vb = cells.lo[b]; vb < cells.hi[b]; ++vb) {
+      for (int vc = cells.lo[c]; vc < cells.hi[c]; ++vc) {
+        const std::size_t col = static_cast<std::size_t>(vb & (d[b] - 1)) * d[c] + (vc & (d[c] - 1));
+        std::uint64_t* words = indicator_[pass].data() + col * indicator_words_[pass];
+        for (int va = cells.lo[a]; va < cells.hi[a]; ++va) {
+          const int ia = va & (d[a] - 1);
+          words[ia >> 6] |= std::uint64_t{1} << (ia & 63);
+        }
+        columns_[pass][col] = 1;
+      }
+    }
+  }
+  grid::forEachCell(cells, [&](const Index3& v) {
+    const std::size_t w = g.wrapIndex(v);
+    if (!std::exchange(blocks_[w], std::uint8_t{1})) wk.block_list.push_back(static_cast<std::uint32_t>(w));
+  });
 }
 
 void MultiresEdt::setFinite(Worker& wk, int pass, std::size_t w, bool finite) {

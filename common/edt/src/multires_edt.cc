@@ -163,8 +163,14 @@ MultiresEdt::MultiresEdt(const grid::Geometry& geometry, const EdtOptions& optio
 }
 
 void MultiresEdt::adoptGeometry(const grid::LevelOffsets& offsets) {
+  const grid::LevelOffsets before = geometry_.offsets();
   geometry_.setCentre(offsets[0] + geometry_.dims() / 2);
-  buildTemplates();
+  // A pass's templates depend on the offsets along its scan axis only.
+  std::array<bool, 3> moved{};
+  for (int l = 0; l < geometry_.numLevels(); ++l) {
+    for (int ax = 0; ax < 3; ++ax) moved[ax] = moved[ax] || before[l][ax] != geometry_.offset(l)[ax];
+  }
+  buildTemplates(moved);
 }
 
 void MultiresEdt::buildObstacleTable(const occupancy::OccupancyParams& params) {
@@ -223,15 +229,12 @@ void MultiresEdt::markDirtyFromScroll(const ScrollStep& step) {
   const int top = g.coarsestLevel();
   const Index3& d = g.dims();
   grid::Box boxes[6];
-  // To coarsest cells, grown by `grow` cells on every side, clipped to the new outer window.
+  // To coarsest cells, grown by `grow` cells on every side (markBlocks clips them to the new outer
+  // window).
   auto markBox = [&](const grid::Box& box, int level, int grow = 0) {
     const int s = top - level;
-    const grid::Box coarse{Index3(grid::parentOf(box.lo, s).array() - grow),
-                           Index3(grid::parentOf(Index3(box.hi.array() - 1), s).array() + 1 + grow)};
-    const grid::Box window = grid::windowBox(g.offset(top), d);
-    grid::forEachCell(coarse.intersect(window), [&](const Index3& v) {
-      for (int pass = 0; pass < 4; ++pass) mark(workers_[0], pass, v);
-    });
+    markBlocks({Index3(grid::parentOf(box.lo, s).array() - grow),
+                Index3(grid::parentOf(Index3(box.hi.array() - 1), s).array() + 1 + grow)});
   };
   for (int l = 0; l < g.numLevels(); ++l) {
     const grid::Box wo = grid::windowBox(step.old_offsets[l], d);

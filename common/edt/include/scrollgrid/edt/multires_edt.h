@@ -23,6 +23,7 @@
 #include "scrollgrid/base/status.h"
 #include "scrollgrid/base/worker_pool.h"
 #include "scrollgrid/edt/map_delta.h"
+#include "scrollgrid/grid/box.h"
 #include "scrollgrid/grid/geometry.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"
 
@@ -188,7 +189,8 @@ class MultiresEdt {
   MultiresEdt(const grid::Geometry& geometry, const EdtOptions& options);
 
   void adoptGeometry(const grid::LevelOffsets& offsets);
-  void buildTemplates();
+  // The line templates of the passes whose scan axis is flagged in `axes`.
+  void buildTemplates(std::array<bool, 3> axes = {true, true, true});
   void buildObstacleTable(const occupancy::OccupancyParams& params);
   int collectLines(Worker& wk, int pass, int gb, int gc);
   // Runs one pass over all groups (sparse == false) or over the coarse intervals marked in
@@ -214,6 +216,9 @@ class MultiresEdt {
   // Marks coarsest cell `coarse` (world coordinates; ignored outside the window) for pass 0-2, or in
   // the change mask (pass 3, listed in wk.block_list). Atomic when several threads run a pass.
   void mark(Worker& wk, int pass, const Index3& coarse);
+  // mark() for every coarsest cell of a box (world coordinates, clipped to the window), every pass and
+  // the change mask; on the calling thread.
+  void markBlocks(const grid::Box& box);
   // finite_ bookkeeping: a written block's flag; the end of an update; a full rebuild (dense batch).
   void setFinite(Worker& wk, int pass, std::size_t block, bool finite);
   void endUpdateFinite();

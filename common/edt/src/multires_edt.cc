@@ -1,6 +1,7 @@
 #include "scrollgrid/edt/multires_edt.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <sstream>
 
@@ -301,11 +302,13 @@ Result<ChangeMask> MultiresEdt::update(const occupancy::OccupancyGrid& grid, con
   const Index3& d = g.dims();
   mask.coarse_offset = o;
   mask.blocks.assign(g.cellsPerLevel(), 0);
-  const std::size_t yz = static_cast<std::size_t>(d.y()) * d.z();
+  // wrapIndex: x, y, z bit fields (the dimensions are powers of two).
+  const int z_bits = std::countr_zero(static_cast<unsigned>(d.z())),
+            yz_bits = z_bits + std::countr_zero(static_cast<unsigned>(d.y()));
   for (Worker& worker : workers_) {
     for (const std::uint32_t w : worker.block_list) {
-      const int wx = static_cast<int>(w / yz), wy = static_cast<int>(w / d.z() % d.y()),
-                wz = static_cast<int>(w % d.z());
+      const int wx = static_cast<int>(w >> yz_bits), wy = static_cast<int>((w >> z_bits) & (d.y() - 1)),
+                wz = static_cast<int>(w & (d.z() - 1));
       const std::size_t gx = (wx - o.x()) & (d.x() - 1), gy = (wy - o.y()) & (d.y() - 1),
                         gz = (wz - o.z()) & (d.z() - 1);
       mask.blocks[(gx * d.y() + gy) * d.z() + gz] = 1;

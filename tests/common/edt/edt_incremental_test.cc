@@ -123,10 +123,13 @@ void runRandomSequence(const Config& cfg, std::uint64_t salt, int steps, int* ma
   }
 }
 
+// With T = 2 m on 8-cell windows the truncation spans more than a finer window's margin inside its
+// parent (3 finest cells, 0.45 m), so lines of three levels share the rescanned ancestor cells.
 TEST(EdtIncremental, EqualsBatchAfterRandomFlipsAndScrolls) {
-  const Config configs[] = {{Index3(16, 16, 8), 1, 1.0}, {Index3(16, 16, 8), 2, 1.0},
-                            {Index3(16, 16, 8), 3, 1.0}, {Index3(16, 16, 8), 3, 0.5},
-                            {Index3(8, 8, 8), 4, 1.0},   {Index3(8, 8, 8), 2, 2.0}};
+  const Config configs[] = {
+      {Index3(16, 16, 8), 1, 1.0}, {Index3(16, 16, 8), 2, 1.0}, {Index3(16, 16, 8), 3, 1.0},
+      {Index3(16, 16, 8), 3, 0.5}, {Index3(8, 8, 8), 4, 1.0},   {Index3(8, 8, 8), 2, 2.0},
+      {Index3(8, 8, 8), 3, 2.0},   {Index3(8, 8, 8), 4, 2.0},   {Index3(16, 16, 8), 3, 2.0}};
   std::uint64_t salt = 100;
   for (const Config& c : configs) {
     int mask_blocks = 0, total = 0;

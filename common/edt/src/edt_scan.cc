@@ -27,6 +27,12 @@ constexpr std::array<int, 2> kAllInputs = {std::numeric_limits<int>::min(), std:
 constexpr std::array<double, 2> kAllOutputs = {-std::numeric_limits<double>::infinity(),
                                                std::numeric_limits<double>::infinity()};
 
+// A pass's group column (index of columns_, and of indicator_ in words) of cross coordinates (vb, vc).
+std::size_t groupColumn(const Index3& d, int pass, int vb, int vc) {
+  const int b = kCrossB[pass], c = kCrossC[pass];
+  return static_cast<std::size_t>(vb & (d[b] - 1)) * d[c] + (vc & (d[c] - 1));
+}
+
 Index3 axisVector(int a, int va, int b, int vb, int c, int vc) {
   Index3 v(0, 0, 0);
   v[a] = va;
@@ -245,7 +251,7 @@ void MultiresEdt::mark(Worker& wk, int pass, const Index3& coarse) {
   }
   const Index3& d = g.dims();
   const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
-  const std::size_t col = static_cast<std::size_t>(coarse[b] & (d[b] - 1)) * d[c] + (coarse[c] & (d[c] - 1));
+  const std::size_t col = groupColumn(d, pass, coarse[b], coarse[c]);
   const int ia = coarse[a] & (d[a] - 1);
   std::uint64_t& word = indicator_[pass][col * indicator_words_[pass] + (ia >> 6)];
   const std::uint64_t bit = std::uint64_t{1} << (ia & 63);
@@ -264,12 +270,11 @@ void MultiresEdt::markBlocks(const grid::Box& box) {
   const Index3& d = g.dims();
   const grid::Box cells = box.intersect(grid::windowBox(g.offset(g.coarsestLevel()), d));
   if (cells.empty()) return;
-  Worker& wk = workers_[0];
   for (int pass = 0; pass < 3; ++pass) {
     const int a = kScanAxis[pass], b = kCrossB[pass], c = kCrossC[pass];
     for (int vb = cells.lo[b]; vb < cells.hi[b]; ++vb) {
       for (int vc = cells.lo[c]; vc < cells.hi[c]; ++vc) {
-        const std::size_t col = static_cast<std::size_t>(vb & (d[b] - 1)) * d[c] + (vc & (d[c] - 1));
+        const std::size_t col = groupColumn(d, pass, vb, vc);
         std::uint64_t* words = indicator_[pass].data() + col * indicator_words_[pass];
         for (int va = cells.lo[a]; va < cells.hi[a]; ++va) {
           const int ia = va & (d[a] - 1);
@@ -279,6 +284,8 @@ void MultiresEdt::markBlocks(const grid::Box& box) {
       }
     }
   }
+  // The change mask: mark()'s pass 3 without its window test and atomics.
+  Worker& wk = workers_[0];
   grid::forEachCell(cells, [&](const Index3& v) {
     const std::size_t w = g.wrapIndex(v);
     if (!std::exchange(blocks_[w], std::uint8_t{1})) wk.block_list.push_back(static_cast<std::uint32_t>(w));
@@ -376,8 +383,7 @@ void MultiresEdt::runPass(int pass, const std::uint8_t* occupancy, const float* 
       };
       const int dil = dilation_cells_[a];
       const double trunc_m = options_.truncation_m, coarse_m = g.finestCellM() * (1 << top);
-      std::uint64_t* bits = indicator_[pass].data() +
-                            (static_cast<std::size_t>(gb & (d[b] - 1)) * d[c] + (gc & (d[c] - 1))) * words;
+      std::uint64_t* bits = indicator_[pass].data() + groupColumn(d, pass, gb, gc) * words;
       // The group's lines, collected when an interval needs them (an x-pass fill does not).
       int n = -1;
       auto groupLines = [&] {

@@ -20,6 +20,19 @@ foreach(module ${TEST_MODULES})
   endif()
 endforeach()
 
+# test_sim reads forest_gen's data (common/sim/data/forest_gen) and writes OctoMap trees with liboctomap.
+if(TARGET test_sim)
+  target_compile_definitions(test_sim PRIVATE SCROLLGRID_FOREST_GEN_DIR="${CMAKE_SOURCE_DIR}/common/sim/data/forest_gen")
+  find_package(octomap REQUIRED)
+  target_link_libraries(test_sim PRIVATE ${OCTOMAP_LIBRARIES})
+  target_include_directories(test_sim SYSTEM PRIVATE ${OCTOMAP_INCLUDE_DIRS})
+endif()
+# test_sim parses the world files that common/sim writes (world_file_test.cc) with tinyxml2 itself.
+if(TARGET test_sim)
+  find_package(tinyxml2 REQUIRED)
+  target_link_libraries(test_sim PRIVATE tinyxml2::tinyxml2)
+endif()
+
 # The services' node classes driven without transport: tests/services/*_test.cc -> build/bin/test_services.
 file(GLOB SERVICE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/services/*_test.cc)
 if(SERVICE_TESTS)

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # tools/fuzz.sh: build the libFuzzer targets of tests/fuzz with clang (ASan + UBSan), seed them from real
-# messages and run each for a bounded time; prints the executions and findings per target.
+# messages (world_file: from forest_gen's worlds) and run each for a bounded time; prints the executions and
+# findings per target.
 #
 #   tools/fuzz.sh [SECONDS_PER_TARGET]      (default 60)
 #
@@ -13,7 +14,7 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 seconds=${1:-60}
 jobs=${SCROLLGRID_JOBS:-2}
 dir=build-fuzz
-targets=(messages bulk config)
+targets=(messages bulk config world_file octomap)
 
 CC=clang CXX=clang++ cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -gline-tables-only" -DSCROLLGRID_FUZZ=ON \
   -DSCROLLGRID_BUILD_TESTS=OFF -DSCROLLGRID_BUILD_BENCHMARKS=OFF >/dev/null
@@ -22,6 +23,8 @@ cmake --build "$dir" -j"$jobs" --target fuzz_seeds "${targets[@]/#/fuzz_}"
 seeds=$dir/seeds
 rm -rf "$seeds"
 ASAN_OPTIONS=detect_leaks=0 "$dir/bin/fuzz_seeds" "$seeds"
+mkdir -p "$seeds/world_file" && cp common/sim/data/forest_gen/worlds/*.world "$seeds/world_file/"
+mkdir -p "$seeds/octomap" && cp common/sim/data/forest_gen/octomaps/*.bt "$seeds/octomap/"
 rc=0
 printf '\n%-10s %12s %10s %9s  %s\n' target executions exec/s findings corpus
 for t in "${targets[@]}"; do

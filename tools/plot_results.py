@@ -29,6 +29,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
 
 
@@ -49,8 +50,14 @@ def tree_radius_at(tree, z):
     return r
 
 
-def draw_trees(ax, trees, altitude_m):
+def draw_trees(ax, trees, altitude_m, section=None):
+    """Cone trees as their discs at altitude_m; mesh trees and OctoMap leaves as their cut there (section.csv)."""
+    if section:
+        segments = [((float(s["x0_m"]), float(s["y0_m"])), (float(s["x1_m"]), float(s["y1_m"]))) for s in section]
+        ax.add_collection(LineCollection(segments, colors="#2e7d32", linewidths=0.8))
     for t in trees:
+        if t.get("kind", "cone") != "cone":
+            continue
         r = tree_radius_at(t, altitude_m)
         if r > 0:
             ax.add_patch(Circle((float(t["x_m"]), float(t["y_m"])), r, color="#2e7d32", alpha=0.6, lw=0))
@@ -58,6 +65,8 @@ def draw_trees(ax, trees, altitude_m):
 
 def plot_flight(directory):
     trees = read_csv(os.path.join(directory, "trees.csv"))
+    section_path = os.path.join(directory, "section.csv")
+    section = read_csv(section_path) if os.path.exists(section_path) else None
     path = read_csv(os.path.join(directory, "path.csv"))
     with open(os.path.join(directory, "summary.json")) as f:
         summary = json.load(f)
@@ -65,7 +74,7 @@ def plot_flight(directory):
     ys = [float(p["y_m"]) for p in path]
     altitude = float(summary.get("altitude_m", 1.0))
     fig, ax = plt.subplots(figsize=(10, 8))
-    draw_trees(ax, trees, altitude)
+    draw_trees(ax, trees, altitude, section)
     ax.plot([], [], "o", color="#2e7d32", alpha=0.6, label="trees at %.1f m altitude" % altitude)
     ax.plot(xs, ys, color="#d32f2f", lw=1.5, label="flown path")
     if xs:
@@ -227,7 +236,8 @@ def plot_trials(directory, figdir):
         if m in chosen:
             forest, rs = chosen[m]
             trees = read_csv(os.path.join(directory, "forests", "forest_%s.csv" % forest))
-            draw_trees(ax, trees, 1.0)
+            section_path = os.path.join(directory, "forests", "forest_%s_section.csv" % forest)
+            draw_trees(ax, trees, 1.0, read_csv(section_path) if os.path.exists(section_path) else None)
             for r in rs:
                 pts = sorted(paths[int(r["run"])])  # by time
                 ax.plot([p[1] for p in pts], [p[2] for p in pts], lw=1.0, alpha=0.8)

@@ -24,6 +24,13 @@ packages=(
   libspdlog-dev libfmt-dev
   # Stereo matching (StereoSGBM) and image handling for the stereo service and the simulated camera.
   libopencv-dev
+  # The simulator's tree models (COLLADA meshes of forest_gen, common/sim/data): assimp reads them.
+  # Its Gazebo SDF world files (common/sim world_file): tinyxml2 reads and writes them.
+  libassimp-dev libtinyxml2-dev
+  # Embree casts the camera's rays on those meshes (single-precision BVH, common/sim mesh_scene).
+  libembree-dev
+  # Its OctoMap worlds (.bt octrees, common/sim octomap_world): liboctomap reads them.
+  liboctomap-dev
   # Message schema (proto/) and its C++ code generator.
   libprotobuf-dev protobuf-compiler
   # Service and deployment configuration (deploy/*.yaml) and command lines of the tools and services.

@@ -74,7 +74,7 @@ int main(int argc, char** argv) {
   addCommonOptions(app, &common);
   SimNodeConfig config;
   config.camera.mode = sim::DisparityMode::kNoisy;
-  std::string camera = "noisy", out = "results/pipeline";
+  std::string camera = "noisy", out = "results/pipeline", trees = "mesh";
   double rate_hz = 20.0;
   app.add_option("--forests", config.forests, "Successive forests flown in one clock (seed, seed + 1, ...)")
       ->check(CLI::Range(1, 100000));
@@ -84,6 +84,8 @@ int main(int argc, char** argv) {
   app.add_option("--density", config.forest.density_per_m2, "Trees per square metre")
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--side", config.forest.side_m, "Forest side, m")->check(CLI::Range(5.0, 500.0));
+  app.add_option("--trees", trees, "Tree kind: mesh (forest_gen's fir models) | cone (trunk and solid cone)");
+  app.add_option("--world", config.world, "Fly this world file instead (.world, .sdf of forest_gen, or .bt)");
   app.add_option("--velocity", config.max_velocity_m_s, "Maximum velocity, m/s")
       ->check(CLI::Range(0.1, 20.0));
   app.add_option("--camera", camera, "noisy | ideal | sgbm");
@@ -98,10 +100,15 @@ int main(int argc, char** argv) {
       .read("side_m", &config.forest.side_m, "--side")
       .read("max_velocity_m_s", &config.max_velocity_m_s, "--velocity")
       .read("camera", &camera, "--camera")
+      .read("trees", &trees, "--trees")
+      .read("world", &config.world, "--world")
       .read("rate_hz", &rate_hz, "--rate")
       .read("forests", &config.forests, "--forests")
       .read("flight_time_s", &config.flight_time_s, "--flight-time");
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
+  Result<sim::TreeKind> kind = sim::parseTreeKind(trees);
+  if (!kind) return spdlog::error("{}", kind.status().message()), 2;
+  config.forest.trees = kind.value();
   Result<sim::DisparityMode> mode = sim::parseDisparityMode(camera);
   if (!mode) return spdlog::error("{}", mode.status().message()), 2;
   config.camera.mode = mode.value();
@@ -129,8 +136,10 @@ int main(int argc, char** argv) {
   std::filesystem::create_directories(out);
   std::ofstream path_csv(std::filesystem::path(out) / "path.csv");
   std::ofstream trees_csv(std::filesystem::path(out) / "trees.csv");
+  std::ofstream section_csv(std::filesystem::path(out) / "section.csv");
   path_csv << "time_s,x_m,y_m,z_m\n";
   flight::writeTreesCsv(trees_csv, node.value().forest());
+  flight::writeSectionCsv(section_csv, node.value().forest(), node.value().mission().start_m.z());
 
   Health health;
   std::uint64_t traj_seq = 0;
@@ -192,6 +201,8 @@ int main(int argc, char** argv) {
                    sim::toString(last.metrics.outcome), last.metrics.elapsed_s,
                    node.value().mission().distanceM());
       flight::writeTreesCsv(trees_csv, node.value().forest(), /*header=*/false);
+      flight::writeSectionCsv(section_csv, node.value().forest(), node.value().mission().start_m.z(),
+                              /*header=*/false);
       (void)b.publish(goal, node.value().goal(messages::toNs(t)));
     }
     (void)b.publish(odometry, node.value().odometry());

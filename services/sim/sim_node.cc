@@ -6,6 +6,7 @@
 #include "scrollgrid/flight/flight.h"
 #include "scrollgrid/messages/codec.h"
 #include "scrollgrid/sim/camera.h"
+#include "scrollgrid/sim/world.h"
 
 namespace scrollgrid::services {
 
@@ -40,7 +41,7 @@ Result<SimNode> SimNode::create(const SimNodeConfig& config) {
 Status SimNode::enterForest(std::optional<Eigen::Vector2d> start_xy_m, double now_s) {
   sim::ForestParams fp = config_.forest;
   fp.seed += runs_.size();
-  Result<sim::Forest> generated = sim::Forest::generate(fp);
+  Result<sim::Forest> generated = config_.world.empty() ? sim::Forest::generate(fp) : sim::loadWorld(config_.world);
   if (!generated) return generated.status();
   sim::MissionParams mp = config_.mission;
   mp.seed += runs_.size();
@@ -51,7 +52,7 @@ Status SimNode::enterForest(std::optional<Eigen::Vector2d> start_xy_m, double no
       start_xy_m ? Eigen::Vector2d(*start_xy_m - mission.value().start_m.head<2>()) : Eigen::Vector2d::Zero();
   std::vector<sim::Tree> trees = generated.value().trees();
   for (sim::Tree& t : trees) t.position_m += shift;
-  auto forest = std::make_unique<sim::Forest>(std::move(trees), fp.side_m);
+  auto forest = std::make_unique<sim::Forest>(generated.value().withTrees(std::move(trees)));
   sim::Mission m = mission.value();
   m.start_m.head<2>() += shift;
   m.goal_m.head<2>() += shift;

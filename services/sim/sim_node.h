@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "scrollgrid/messages.pb.h"
@@ -25,6 +26,7 @@ namespace scrollgrid::services {
 
 struct SimNodeConfig {
   sim::ForestParams forest;
+  std::string world;  // a world file (.world, .sdf, .bt) flown instead of the generated forests
   sim::MissionParams mission;
   sim::DisparityCameraConfig camera;
   double max_velocity_m_s = 2.0;

@@ -1,4 +1,6 @@
-// Simulator camera costs per frame: ray casting, rendering a stereo pair, SGBM, and the three modes.
+// Simulator camera costs per frame: ray casting, rendering a stereo pair, SGBM, and the three modes; in a
+// 50 m forest at 0.1 trees/m^2 of mesh trees (the default) and, where the first argument is 1, of cone
+// trees.
 
 #include <benchmark/benchmark.h>
 
@@ -11,25 +13,36 @@
 namespace scrollgrid::sim {
 namespace {
 
-const Forest& benchForest() {
-  static const Forest forest = Forest::generate(ForestParams{}).value();  // 50 m, 0.1 trees/m^2
-  return forest;
+// 50 m, 0.1 trees/m^2, the same positions for both kinds.
+const Forest& benchForest(TreeKind kind = TreeKind::kMesh) {
+  static const Forest mesh = Forest::generate(ForestParams{}).value();
+  static const Forest cone = [] {
+    ForestParams p;
+    p.trees = TreeKind::kCone;
+    return Forest::generate(p).value();
+  }();
+  return kind == TreeKind::kMesh ? mesh : cone;
+}
+TreeKind kindOf(const benchmark::State& state) {
+  return state.range(0) == 1 ? TreeKind::kCone : TreeKind::kMesh;
 }
 
 // Views along the mission line, 2 m apart.
-Eigen::Isometry3d view(int k) {
+Eigen::Isometry3d view(int k, TreeKind kind = TreeKind::kMesh) {
   static const Mission m = makeMission(benchForest(), {}).value();
   Point3 p = m.start_m + Point3(2.0 * (k % 25), 0.0, 0.0);
-  while (benchForest().clearanceM(p) < 0.6) p.y() += 0.5;
+  while (benchForest(kind).clearanceM(p) < 0.6) p.y() += 0.5;
   return cameraPose(p, 0.0);
 }
 
 void BM_TrueDisparity160x120(benchmark::State& state) {
   const occupancy::StereoCameraModel cam = thesisDisparityCamera();
+  const TreeKind kind = kindOf(state);
   int k = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(trueDisparity(benchForest(), cam, view(k++)));
+  for (auto _ : state) benchmark::DoNotOptimize(trueDisparity(benchForest(kind), cam, view(k++, kind)));
+  state.SetLabel(std::string(toString(kind)));
 }
-BENCHMARK(BM_TrueDisparity160x120)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TrueDisparity160x120)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
 // Forest::raycastHit alone on the rays of the 160x120 ideal camera (range f B / min disparity, 42 m) at
 // poses along the mission line at 1 m altitude; one iteration is one frame of rays.
@@ -43,29 +56,46 @@ void BM_ForestRaycast(benchmark::State& state) {
           Point3((u - cam.cx_px) / cam.focal_px, (v - cam.cy_px) / cam.focal_px, 1.0).normalized());
     }
   }
+  const TreeKind kind = kindOf(state);
   int k = 0, hits = 0;
   for (auto _ : state) {
-    const Eigen::Isometry3d pose = view(k++);
+    const Eigen::Isometry3d pose = view(k++, kind);
     for (const Point3& d : dirs) {
       const std::optional<RayHit> h =
-          benchForest().raycastHit(pose.translation(), pose.linear() * d, max_range);
+          benchForest(kind).raycastHit(pose.translation(), pose.linear() * d, max_range);
       hits += h.has_value();
       benchmark::DoNotOptimize(h);
     }
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(dirs.size()));
+  state.SetLabel(std::string(toString(kind)));
   benchmark::DoNotOptimize(hits);
 }
-BENCHMARK(BM_ForestRaycast)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ForestRaycast)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+
+// The clearance query of the run monitor at points along the mission line at 1 m altitude.
+void BM_ForestClearance(benchmark::State& state) {
+  const TreeKind kind = kindOf(state);
+  static const Mission m = makeMission(benchForest(), {}).value();
+  int k = 0;
+  for (auto _ : state) {
+    const Point3 p = m.start_m + Point3(0.05 * (k++ % 1200), 0.0, 0.0);
+    benchmark::DoNotOptimize(benchForest(kind).clearanceM(p));
+  }
+  state.SetLabel(std::string(toString(kind)));
+}
+BENCHMARK(BM_ForestClearance)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_RenderStereoPair(benchmark::State& state) {
   StereoRenderParams p;
-  p.width_px = static_cast<int>(state.range(0));
-  StereoRenderer r = StereoRenderer::create(benchForest(), p).value();
+  p.width_px = static_cast<int>(state.range(1));
+  const TreeKind kind = kindOf(state);
+  StereoRenderer r = StereoRenderer::create(benchForest(kind), p).value();
   int k = 0;
-  for (auto _ : state) benchmark::DoNotOptimize(r.render(view(k++)));
+  for (auto _ : state) benchmark::DoNotOptimize(r.render(view(k++, kind)));
+  state.SetLabel(std::string(toString(kind)));
 }
-BENCHMARK(BM_RenderStereoPair)->Arg(376)->Arg(752)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RenderStereoPair)->Args({0, 376})->Args({1, 376})->Args({0, 752})->Unit(benchmark::kMillisecond);
 
 void BM_SgbmMatch(benchmark::State& state) {
   StereoRenderParams p;

@@ -2,10 +2,24 @@
 // Subcommands of build/bin/scrollgrid, one file each.
 
 #include <functional>
+#include <map>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
+#include "scrollgrid/sim/forest.h"
+
 namespace scrollgrid::tools {
+
+// --trees mesh|cone: the kind of tree of the generated forests (every command that makes forests).
+inline void addTreesOption(CLI::App* cmd, sim::TreeKind* kind) {
+  static const std::map<std::string, sim::TreeKind> kKinds{{"mesh", sim::TreeKind::kMesh},
+                                                           {"cone", sim::TreeKind::kCone}};
+  cmd->add_option("--trees", *kind,
+                  "Tree kind: mesh (forest_gen's fir models) | cone (trunk and solid cone, harder)")
+      ->transform(CLI::CheckedTransformer(kKinds, CLI::ignore_case))
+      ->default_str("mesh");
+}
 
 // Each registers its subcommand on app and sets *run to the function that executes it (returns the exit
 // code).
@@ -18,5 +32,6 @@ void addLatencyCommand(CLI::App& app, std::function<int()>* run);
 void addInjectCommand(CLI::App& app, std::function<int()>* run);
 void addFaultsCommand(CLI::App& app, std::function<int()>* run);
 void addHealthCommand(CLI::App& app, std::function<int()>* run);
+void addGeometryCommand(CLI::App& app, std::function<int()>* run);
 
 }  // namespace scrollgrid::tools

@@ -1,7 +1,8 @@
-// `scrollgrid fly`: one flight through a generated forest (sensing, mapping, EDT, planning and the
-// vehicle in simulated time, flight.h). Prints progress and a summary, and writes into --out: a top-down
-// plot (flight.svg) of the trees at flight altitude, the grid's level windows and the flown path, the
-// path (path.csv), every replanning tick (ticks.csv), the trees (trees.csv) and the summary (summary.json).
+// `scrollgrid fly`: one flight through a generated forest or a world file (sensing, mapping, EDT, planning
+// and the vehicle in simulated time, flight.h). Prints progress and a summary, and writes into --out: a
+// top-down plot (flight.svg) of the trees at flight altitude, the grid's level windows and the flown path,
+// the path (path.csv), every replanning tick (ticks.csv), the trees (trees.csv), the forest as a Gazebo
+// world (forest.world, with the tree models linked beside it) and the summary (summary.json).
 
 #include <cmath>
 #include <cstdio>
@@ -13,6 +14,7 @@
 #include "scrollgrid/flight/flight.h"
 #include "scrollgrid/occupancy/grid_specs.h"
 #include "scrollgrid/planning/planner.h"
+#include "scrollgrid/sim/world.h"
 
 namespace scrollgrid::tools {
 namespace {
@@ -47,7 +49,15 @@ bool writeSvg(const std::string& path, const sim::Forest& forest, const flight::
   svg << "<rect x=\"" << X(0) << "\" y=\"" << Y(forest.sideM()) << "\" width=\"" << forest.sideM() * scale
       << "\" height=\"" << forest.sideM() * scale
       << "\" fill=\"none\" stroke=\"#bbb\" stroke-dasharray=\"4 4\"/>\n";
+  // Mesh trees and OctoMap leaves: their cut at flight altitude; cone trees: their discs.
+  const auto section = forest.sectionAt(altitude_m);
+  if (!section.empty()) {
+    svg << "<path fill=\"none\" stroke=\"#2e7d32\" stroke-width=\"1.2\" d=\"";
+    for (const auto& [a, b] : section) svg << 'M' << X(a.x()) << ' ' << Y(a.y()) << 'L' << X(b.x()) << ' ' << Y(b.y());
+    svg << "\"/>\n";
+  }
   for (const sim::Tree& t : forest.trees()) {
+    if (!section.empty()) break;
     const double radius = t.radiusAtHeightM(altitude_m);
     if (radius <= 0) continue;
     std::snprintf(buf, sizeof buf,
@@ -96,12 +106,27 @@ int runFly(FlyOptions& o) {
     return 2;
   }
   const flight::FlightConfig& c = o.config;
+  // The forest first: a bad world file is refused before anything is flown.
+  Result<sim::Forest> forest = flight::makeForest(c);
+  if (!forest) {
+    std::fprintf(stderr, "fly: %s\n", forest.status().message().c_str());
+    return 2;
+  }
   std::printf(
       "ScrollGrid flight: map %s, planner %s, max velocity %.1f m/s, camera %s at %.0f Hz, EDT and "
-      "replanning at %.0f Hz\nforest: %.0f m x %.0f m, %.2f trees/m^2, seed %llu\n\n",
+      "replanning at %.0f Hz\n",
       c.map.c_str(), c.planner.c_str(), c.max_velocity_m_s, o.camera.c_str(), c.camera_rate_hz,
-      c.plan_rate_hz, c.forest.side_m, c.forest.side_m, c.forest.density_per_m2,
-      static_cast<unsigned long long>(c.forest.seed));
+      c.plan_rate_hz);
+  if (!c.world.empty()) {
+    std::printf("world: %s, %.0f m x %.0f m, %s\n\n", c.world.c_str(), forest.value().sideM(),
+                forest.value().sideM(),
+                forest.value().isOctomap() ? "OctoMap leaves"
+                                           : (std::to_string(forest.value().trees().size()) + " mesh trees").c_str());
+  } else {
+    std::printf("forest: %.0f m x %.0f m, %.2f trees/m^2, %s trees, seed %llu\n\n", c.forest.side_m,
+                c.forest.side_m, c.forest.density_per_m2, std::string(sim::toString(c.forest.trees)).c_str(),
+                static_cast<unsigned long long>(c.forest.seed));
+  }
   double next_print_s = 0.0;
   const auto progress = [&](double t, const flight::FlightResult& so_far) {
     if (o.quiet || t + 1e-9 < next_print_s) return;
@@ -139,7 +164,6 @@ int runFly(FlyOptions& o) {
     std::fprintf(stderr, "fly: cannot create %s: %s\n", o.out.c_str(), ec.message().c_str());
     return 1;
   }
-  Result<sim::Forest> forest = sim::Forest::generate(c.forest);  // the same forest, for the plot
   const std::string svg = (fs::path(o.out) / "flight.svg").string();
   char title[256];
   std::snprintf(title, sizeof title, "%s, %s, v_max %.1f m/s: %s", c.map.c_str(), c.planner.c_str(),
@@ -166,6 +190,14 @@ int runFly(FlyOptions& o) {
               << ',' << k.plan_end_m.z() << '\n';
   }
   flight::writeTreesCsv(trees_csv, forest.value());
+  std::ofstream section_csv(fs::path(o.out) / "section.csv");
+  flight::writeSectionCsv(section_csv, forest.value(), r.mission.start_m.z());
+  if (!forest.value().isOctomap()) {
+    if (Status s = sim::saveWorld((fs::path(o.out) / "forest.world").string(), forest.value()); !s) {
+      std::fprintf(stderr, "fly: %s\n", s.message().c_str());
+      return 1;
+    }
+  }
 
   json << "{\"map\": \"" << c.map << "\", \"planner\": \"" << c.planner
        << "\", \"max_velocity_m_s\": " << c.max_velocity_m_s << ", \"altitude_m\": " << c.mission.altitude_m
@@ -178,11 +210,13 @@ int runFly(FlyOptions& o) {
        << ", \"fallback_ticks\": " << r.fallback_ticks << ", \"mean_ms\": {\"scroll\": " << r.times.scroll_ms
        << ", \"occupancy\": " << r.times.occupancy_ms << ", \"edt\": " << r.times.edt_ms
        << ", \"planning\": " << r.times.plan_ms << "}}\n";
-  if (!writeSvg(svg, forest.value(), r, c.mission.altitude_m, title) || !path_csv || !trees_csv || !json) {
+  if (!writeSvg(svg, forest.value(), r, c.mission.altitude_m, title) || !path_csv || !trees_csv || !section_csv ||
+      !json) {
     std::fprintf(stderr, "fly: writing into %s failed\n", o.out.c_str());
     return 1;
   }
-  std::printf("\nwrote %s (top-down plot), path.csv, ticks.csv, trees.csv, summary.json\n", svg.c_str());
+  std::printf("\nwrote %s (top-down plot), path.csv, ticks.csv, trees.csv, section.csv, %ssummary.json\n", svg.c_str(),
+              forest.value().isOctomap() ? "" : "forest.world, ");
   return r.success() ? 0 : 3;
 }
 
@@ -205,6 +239,10 @@ void addFlyCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--seed", c.forest.seed, "Forest seed")->capture_default_str();
+  addTreesOption(cmd, &c.forest.trees);
+  cmd->add_option("--world", c.world,
+                  "Fly this world instead of a generated forest: a Gazebo world of forest_gen (.world, .sdf) "
+                  "or an OctoMap (.bt)");
   cmd->add_option("--mission-seed", c.mission.seed, "Seed of the start-goal line")->capture_default_str();
   cmd->add_option("--camera", o.camera, "sgbm | noisy | ideal")->capture_default_str();
   cmd->add_option("--camera-rate", c.camera_rate_hz, "Camera and mapping rate, Hz")

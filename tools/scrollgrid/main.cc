@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   scrollgrid::tools::addInjectCommand(app, &run);
   scrollgrid::tools::addFaultsCommand(app, &run);
   scrollgrid::tools::addHealthCommand(app, &run);
+  scrollgrid::tools::addGeometryCommand(app, &run);
   CLI11_PARSE(app, argc, argv);
   return run ? run() : 1;
 }

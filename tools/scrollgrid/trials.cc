@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "commands.h"
+#include "scrollgrid/sim/world.h"
 
 namespace scrollgrid::tools {
 namespace {
@@ -40,6 +41,14 @@ int runTrialsCommand(TrialsOptions& o) {
     return 2;
   }
   o.config.flight.camera.mode = mode.value();
+  if (!o.config.worlds.empty()) o.config.forests = static_cast<int>(o.config.worlds.size());
+  // Every world file is read before anything is flown: a bad one is refused whole.
+  for (const std::string& w : o.config.worlds) {
+    if (Result<sim::Forest> f = sim::loadWorld(w); !f) {
+      std::fprintf(stderr, "trials: %s\n", f.status().message().c_str());
+      return 2;
+    }
+  }
   if (Status s = o.config.validate(); !s) {
     std::fprintf(stderr, "%s\n", s.message().c_str());
     return 2;
@@ -136,6 +145,11 @@ void addTrialsCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--seed", c.seed, "Campaign seed (forests, lines, camera noise)")->capture_default_str();
+  addTreesOption(cmd, &c.flight.forest.trees);
+  cmd->add_option("--world", c.worlds,
+                  "World files to fly instead of generated forests (.world, .sdf, .bt), comma separated; "
+                  "--trials lines across each")
+      ->delimiter(',');
   cmd->add_option("--camera", o.camera, "sgbm | noisy | ideal")->capture_default_str();
   cmd->add_option("--planner", c.flight.planner, "ewok | guided")->capture_default_str();
   cmd->add_option("--jobs", c.jobs, "Flights run in parallel")

@@ -16,6 +16,7 @@
 #include "scrollgrid/planning/reference.h"
 #include "scrollgrid/sim/camera.h"
 #include "scrollgrid/sim/vehicle.h"
+#include "scrollgrid/sim/world.h"
 
 namespace scrollgrid::flight {
 namespace {
@@ -54,11 +55,23 @@ sim::ReferenceState controllerReference(const planning::CommittedTrajectory& com
 }
 
 void writeTreesCsv(std::ostream& out, const sim::Forest& forest, bool header) {
-  if (header) out << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m\n";
+  if (header) out << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m,kind,model,yaw_rad,scale\n";
+  const std::string_view kind = sim::toString(forest.kind());
   for (const sim::Tree& t : forest.trees()) {
     out << t.position_m.x() << ',' << t.position_m.y() << ',' << t.trunk_radius_m << ',' << t.crown_base_m
-        << ',' << t.crown_radius_m << ',' << t.height_m << '\n';
+        << ',' << t.crown_radius_m << ',' << t.height_m << ',' << kind << ',' << t.shape << ',' << t.yaw_rad
+        << ',' << t.scale << '\n';
   }
+}
+
+void writeSectionCsv(std::ostream& out, const sim::Forest& forest, double z_m, bool header) {
+  if (header) out << "x0_m,y0_m,x1_m,y1_m\n";
+  for (const auto& [a, b] : forest.sectionAt(z_m)) out << a.x() << ',' << a.y() << ',' << b.x() << ',' << b.y() << '\n';
+}
+
+Result<sim::Forest> makeForest(const FlightConfig& config) {
+  if (!config.world.empty()) return sim::loadWorld(config.world);
+  return sim::Forest::generate(config.forest);
 }
 
 Result<std::unique_ptr<planning::Planner>> makePlanner(const std::string& name, double max_velocity_m_s,
@@ -107,7 +120,7 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
   if (Status s = config.validate(); !s) return s;
   occupancy::GridSpec spec = occupancy::parseGridSpec(config.map).value();
 
-  Result<sim::Forest> forest = sim::Forest::generate(config.forest);
+  Result<sim::Forest> forest = makeForest(config);
   if (!forest) return forest.status();
   Result<sim::Mission> mission = sim::makeMission(forest.value(), config.mission);
   if (!mission) return mission.status();

@@ -16,6 +16,7 @@
 
 #include "scrollgrid/occupancy/grid_specs.h"
 #include "scrollgrid/planning/corridor_search.h"
+#include "scrollgrid/sim/world.h"
 
 namespace scrollgrid::flight {
 namespace {
@@ -73,7 +74,9 @@ std::string campaignText(const TrialsConfig& c) {
   o << "\nvelocities_m_s";
   for (double v : c.velocities_m_s) o << ' ' << velocityKey(v);
   const FlightConfig& f = c.flight;
-  o << "\nforests " << c.forests << "\ntrials " << c.trials << "\ndensity_per_m2 "
+  o << "\nforests " << c.forests;
+  for (const std::string& w : c.worlds) o << "\nworld " << w;
+  o << "\ntrees " << sim::toString(f.forest.trees) << "\ntrials " << c.trials << "\ndensity_per_m2 "
     << jsonNumber(c.density_per_m2) << "\nseed " << c.seed << "\ncamera " << sim::toString(f.camera.mode)
     << "\nplanner " << f.planner << "\ncamera_rate_hz " << jsonNumber(f.camera_rate_hz) << "\nplan_rate_hz "
     << jsonNumber(f.plan_rate_hz) << "\nreference_speed_fraction " << jsonNumber(f.reference_speed_fraction)
@@ -226,12 +229,22 @@ Result<RowRun> parseRunRow(const std::string& line, const std::vector<TrialRun>&
   return out;
 }
 
+// The flight config of a run of the campaign (its forest, map, velocity and seeds).
+FlightConfig flightOf(const TrialsConfig& config, const TrialRun& r) {
+  FlightConfig fc = config.flight;
+  fc.map = r.map;
+  fc.max_velocity_m_s = r.velocity_m_s;
+  fc.forest.density_per_m2 = config.density_per_m2;
+  fc.forest.seed = r.forest_seed;
+  if (!config.worlds.empty()) fc.world = config.worlds[static_cast<std::size_t>(r.forest)];
+  fc.mission.seed = r.mission_seed;
+  fc.camera.seed = mix(r.mission_seed ^ 0x5EEDull);
+  return fc;
+}
+
 // The forest a run of the campaign flies through.
 Result<sim::Forest> forestOf(const TrialsConfig& config, const TrialRun& r) {
-  sim::ForestParams fp = config.flight.forest;
-  fp.density_per_m2 = config.density_per_m2;
-  fp.seed = r.forest_seed;
-  return sim::Forest::generate(fp);
+  return makeForest(flightOf(config, r));
 }
 
 }  // namespace
@@ -244,6 +257,8 @@ Status TrialsConfig::validate() const {
     if (!seen.insert(m).second) return Status::invalid("trials: map '" + m + "' given twice");
   }
   if (forests < 1 || trials < 1) return Status::invalid("trials: forests and trials must be at least 1");
+  if (!worlds.empty() && static_cast<std::size_t>(forests) != worlds.size())
+    return Status::invalid("trials: with world files, forests is their number");
   if (velocities_m_s.empty()) return Status::invalid("trials: no velocities");
   for (double v : velocities_m_s) {
     if (!std::isfinite(v) || v <= 0.0 || v > 20.0)
@@ -305,14 +320,7 @@ Result<std::vector<TrialRun>> runTrials(const TrialsConfig& config, const Trials
   const auto worker = [&] {
     for (std::size_t n = next++; n < to_fly.size(); n = next++) {
       TrialRun& r = runs[to_fly[n]];
-      FlightConfig fc = config.flight;
-      fc.map = r.map;
-      fc.max_velocity_m_s = r.velocity_m_s;
-      fc.forest.density_per_m2 = config.density_per_m2;
-      fc.forest.seed = r.forest_seed;
-      fc.mission.seed = r.mission_seed;
-      fc.camera.seed = mix(r.mission_seed ^ 0x5EEDull);
-      Result<FlightResult> flown = fly(fc);
+      Result<FlightResult> flown = fly(flightOf(config, r));
       Status appended = Status::ok();
       if (flown) {
         r.result = std::move(flown).value();
@@ -448,6 +456,17 @@ Status TrialsJournal::keepForest(const TrialRun& r) {
   const std::filesystem::path path =
       std::filesystem::path(dir_) / "forests" / ("forest_" + std::to_string(r.forest) + ".csv");
   if (Status s = replaceFile(path, trees.str()); !s) return s;
+  // Its cut at flight altitude, for the path plots of mesh and OctoMap forests.
+  std::ostringstream section;
+  writeSectionCsv(section, forest.value(), config_.flight.mission.altitude_m);
+  std::filesystem::path section_path = path;
+  section_path.replace_filename("forest_" + std::to_string(r.forest) + "_section.csv");
+  if (Status s = replaceFile(section_path, section.str()); !s) return s;
+  // And as a Gazebo world, so that the forest opens in Gazebo (the world files flown are already such).
+  if (config_.worlds.empty()) {
+    std::filesystem::path world = path;
+    if (Status s = sim::saveWorld(world.replace_extension(".world").string(), forest.value()); !s) return s;
+  }
   forests_kept_.insert(r.forest);
   return Status::ok();
 }

@@ -47,14 +47,24 @@ std::vector<float> renderIdealDisparity(const Forest& forest, const occupancy::S
   const Point3 origin = world_T_camera.translation();
   const double fb = camera.focal_px * camera.baseline_m;
   const PixelBox box = only.value_or(PixelBox{0, camera.width_px, 0, camera.height_px});
+  const int u0 = std::max(box.u_begin, 0), u1 = std::min(box.u_end, camera.width_px);
+  std::vector<Point3> dirs(static_cast<std::size_t>(std::max(0, u1 - u0)));
+  std::vector<double> norms(dirs.size());
+  std::vector<std::optional<RayHit>> hits(dirs.size());
   for (int v = std::max(box.v_begin, 0); v < std::min(box.v_end, camera.height_px); ++v) {
-    for (int u = std::max(box.u_begin, 0); u < std::min(box.u_end, camera.width_px); ++u) {
+    // A row's rays at once (packets on mesh trees).
+    for (int u = u0; u < u1; ++u) {
       const Eigen::Vector3d ray((u - camera.cx_px) / camera.focal_px, (v - camera.cy_px) / camera.focal_px,
                                 1.0);
-      const double norm = ray.norm();
-      const std::optional<double> t = forest.raycast(origin, r * (ray / norm), max_range_m);
-      if (!t || *t <= 0.0) continue;
-      const double depth = *t / norm;  // along the optical axis
+      const std::size_t k = static_cast<std::size_t>(u - u0);
+      norms[k] = ray.norm();
+      dirs[k] = r * (ray / norms[k]);
+    }
+    forest.raycastHits(origin, dirs.data(), dirs.size(), max_range_m, hits.data());
+    for (int u = u0; u < u1; ++u) {
+      const std::size_t k = static_cast<std::size_t>(u - u0);
+      if (!hits[k] || hits[k]->t_m <= 0.0) continue;
+      const double depth = hits[k]->t_m / norms[k];  // along the optical axis
       out[static_cast<std::size_t>(v) * camera.width_px + u] = static_cast<float>(fb / depth);
     }
   }

@@ -1,5 +1,8 @@
 #include "scrollgrid/sim/forest.h"
 
+#include "scrollgrid/sim/mesh_scene.h"
+#include "scrollgrid/sim/octomap_world.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -210,6 +213,14 @@ struct Forest::PartHit {
   }
 };
 
+std::string_view toString(TreeKind kind) { return kind == TreeKind::kMesh ? "mesh" : "cone"; }
+
+Result<TreeKind> parseTreeKind(std::string_view name) {
+  if (name == "mesh") return TreeKind::kMesh;
+  if (name == "cone") return TreeKind::kCone;
+  return Status::invalid("unknown tree kind '" + std::string(name) + "' (mesh or cone)");
+}
+
 const TreeShape& treeShape(int index) {
   SCROLLGRID_CHECK(index >= 0 && index < kNumTreeShapes, "tree shape index out of range");
   return kShapes[index];
@@ -255,6 +266,10 @@ Result<Forest> Forest::generate(const ForestParams& params) {
     t.scale = scale(rng);
     t.shape = shape(rng);
     t.yaw_rad = yaw(rng);
+    if (params.trees == TreeKind::kMesh) {
+      trees.push_back(t);
+      continue;
+    }
     const TreeShape& sh = kShapes[t.shape];
     t.trunk_radius_m = sh.trunk_radius_m * t.scale;
     t.height_m = sh.height_m * t.scale;
@@ -262,10 +277,54 @@ Result<Forest> Forest::generate(const ForestParams& params) {
     t.crown_radius_m = sh.crown_radius_m * t.scale;
     trees.push_back(t);
   }
+  if (params.trees == TreeKind::kMesh) return withMeshTrees(std::move(trees), params.side_m);
   return Forest(std::move(trees), params.side_m);
 }
 
-Forest::Forest(std::vector<Tree> trees, double side_m) : trees_(std::move(trees)), side_m_(side_m) {
+Forest::Forest(std::vector<Tree> trees, double side_m) : Forest(std::move(trees), side_m, nullptr, false) {}
+
+Result<Forest> Forest::withMeshTrees(std::vector<Tree> trees, double side_m) {
+  Result<std::shared_ptr<const TreeModels>> models = TreeModels::standard();
+  if (!models) return models.status();
+  std::vector<MeshInstance> instances;
+  instances.reserve(trees.size());
+  for (Tree& t : trees) {
+    if (t.shape < 0 || t.shape >= kNumTreeModels || !(t.scale > 0.0) || !std::isfinite(t.scale) ||
+        !t.position_m.allFinite() || !std::isfinite(t.yaw_rad)) {
+      return Status::invalid("mesh tree: needs a model index 0-5, a finite position and yaw and a positive scale");
+    }
+    const TreeModel& m = models.value()->model(t.shape);
+    t.trunk_radius_m = m.trunk_radius_m * t.scale;
+    t.height_m = m.height_m * t.scale;
+    t.crown_base_m = m.crown_base_m * t.scale;
+    t.crown_radius_m = m.max_radius_m * t.scale;
+    instances.push_back({t.shape, t.position_m, t.yaw_rad, t.scale});
+  }
+  auto scene = std::make_shared<const MeshScene>(models.value(), std::move(instances));
+  return Forest(std::move(trees), side_m, std::move(scene), false);
+}
+
+Forest Forest::fromOctomap(const OctomapWorld& world, const Eigen::Vector2d& offset_m, double side_m) {
+  std::vector<Aabb> boxes;
+  boxes.reserve(world.occupied.size());
+  const Eigen::Vector3d shift(offset_m.x(), offset_m.y(), 0.0);
+  for (const Box& b : world.occupied) boxes.push_back(Aabb{b.min_m + shift, b.max_m + shift});
+  auto scene = std::make_shared<const MeshScene>(nullptr, std::vector<MeshInstance>{}, std::move(boxes));
+  return Forest({}, side_m, std::move(scene), true);
+}
+
+Forest Forest::withTrees(std::vector<Tree> trees) const {
+  if (!meshes_) return Forest(std::move(trees), side_m_);
+  SCROLLGRID_CHECK(!octomap_, "an OctoMap world has no trees to replace");
+  std::vector<MeshInstance> instances;
+  instances.reserve(trees.size());
+  for (const Tree& t : trees) instances.push_back({t.shape, t.position_m, t.yaw_rad, t.scale});
+  auto scene = std::make_shared<const MeshScene>(meshes_->sharedModels(), std::move(instances));
+  return Forest(std::move(trees), side_m_, std::move(scene), false);
+}
+
+Forest::Forest(std::vector<Tree> trees, double side_m, std::shared_ptr<const MeshScene> meshes, bool octomap)
+    : trees_(std::move(trees)), side_m_(side_m), meshes_(std::move(meshes)), octomap_(octomap) {
   for (const Tree& t : trees_) {
     SCROLLGRID_CHECK(t.trunk_radius_m > 0.0 && t.height_m > 0.0 && t.crown_base_m >= 0.0 &&
                          t.crown_base_m < t.height_m && t.crown_radius_m >= 0.0 && t.position_m.allFinite(),
@@ -282,6 +341,10 @@ void Forest::buildIndex() {
   trunk_items_.clear();
   crown_items_.clear();
   cell_bounds_.clear();
+  if (meshes_) {  // the scene's BVH is the index
+    if (!meshes_->bounds().empty()) max_height_m_ = std::max(0.0, meshes_->bounds().hi.z());
+    return;
+  }
   if (trees_.empty()) return;
   Eigen::Vector2d lo(kInf, kInf), hi(-kInf, -kInf);
   for (const Tree& t : trees_) {
@@ -355,12 +418,25 @@ void Forest::buildIndex() {
 }
 
 double Forest::clearanceM(const Point3& p) const {
+  if (meshes_) return meshes_->distanceM(p);
   double best = kInf;
   for (const Tree& t : trees_) best = std::min(best, treeClearance(t, p));
   return best;
 }
 
+bool Forest::within(const Point3& p, double r_m) const {
+  if (meshes_) return meshes_->distanceM(p, r_m) < r_m;
+  for (const Tree& t : trees_)
+    if (treeClearance(t, p) < r_m) return true;
+  return false;
+}
+
 int Forest::nearestTree(const Point3& p) const {
+  if (meshes_) {
+    int nearest = -1;
+    meshes_->distanceM(p, kInf, &nearest);
+    return nearest;
+  }
   int best = -1;
   double best_d = kInf;
   for (std::size_t i = 0; i < trees_.size(); ++i) {
@@ -370,9 +446,29 @@ int Forest::nearestTree(const Point3& p) const {
   return best;
 }
 
+namespace {
+
+// The hit on a mesh scene, unless the ground comes first (the ground wins ties).
+std::optional<RayHit> sceneOrGround(const std::optional<SceneHit>& h, const std::optional<RayHit>& ground) {
+  if (!h || (ground && ground->t_m <= h->t_m)) return ground;
+  RayHit out;
+  out.t_m = h->t_m;
+  out.tree = h->instance;
+  // Model surfaces are bark (trunk) or needles (branches); OctoMap leaves are foliage.
+  out.kind = h->bark ? SurfaceKind::kTrunk : SurfaceKind::kCrown;
+  out.normal = h->normal;
+  return out;
+}
+
+}  // namespace
+
 std::optional<RayHit> Forest::raycastHitBruteForce(const Point3& origin, const Point3& dir,
                                                    double max_range_m) const {
   const std::optional<RayHit> ground = hitGround(origin, dir, max_range_m);
+  if (meshes_) {
+    if (ground && ground->t_m == 0.0) return ground;
+    return sceneOrGround(meshes_->raycastBruteForce(origin, dir, ground ? ground->t_m : max_range_m), ground);
+  }
   PartHit best = PartHit::start(ground, max_range_m);
   for (std::size_t i = 0; i < trees_.size(); ++i) {
     for (const bool crown : {false, true}) {
@@ -389,6 +485,11 @@ std::optional<RayHit> Forest::raycastHitBruteForce(const Point3& origin, const P
 std::optional<double> Forest::raycast(const Point3& o, const Point3& d, double max_range_m) const {
   const std::optional<RayHit> ground = hitGround(o, d, max_range_m);
   if (ground && ground->t_m == 0.0) return 0.0;
+  if (meshes_) {
+    const std::optional<RayHit> h = sceneOrGround(meshes_->raycast(o, d, ground ? ground->t_m : max_range_m), ground);
+    if (!h) return std::nullopt;
+    return h->t_m;
+  }
   PartHit best = PartHit::start(ground, max_range_m);
   nearestTreePart(o, d, best);
   if (best.isTree()) return best.t;
@@ -399,10 +500,69 @@ std::optional<double> Forest::raycast(const Point3& o, const Point3& d, double m
 std::optional<RayHit> Forest::raycastHit(const Point3& o, const Point3& d, double max_range_m) const {
   const std::optional<RayHit> ground = hitGround(o, d, max_range_m);
   if (ground && ground->t_m == 0.0) return ground;
+  if (meshes_) return sceneOrGround(meshes_->raycast(o, d, ground ? ground->t_m : max_range_m), ground);
   PartHit best = PartHit::start(ground, max_range_m);
   nearestTreePart(o, d, best);
   if (!best.isTree()) return ground;
   return best.toRayHit(trees_[static_cast<std::size_t>(best.tree)], o, d);
+}
+
+void Forest::raycastHits(const Point3& origin, const Point3* dirs, std::size_t n, double max_range_m,
+                         std::optional<RayHit>* out) const {
+  if (!meshes_) {
+    for (std::size_t k = 0; k < n; ++k) out[k] = raycastHit(origin, dirs[k], max_range_m);
+    return;
+  }
+  constexpr std::size_t kChunk = 64;
+  std::optional<RayHit> ground[kChunk];
+  double t_max[kChunk];
+  std::optional<SceneHit> hits[kChunk];
+  for (std::size_t begin = 0; begin < n; begin += kChunk) {
+    const std::size_t count = std::min(kChunk, n - begin);
+    for (std::size_t k = 0; k < count; ++k) {
+      ground[k] = hitGround(origin, dirs[begin + k], max_range_m);
+      t_max[k] = ground[k] ? ground[k]->t_m : max_range_m;
+    }
+    if (ground[0] && ground[0]->t_m == 0.0) {  // below the ground: every ray starts inside it
+      for (std::size_t k = 0; k < count; ++k) out[begin + k] = ground[k];
+      continue;
+    }
+    meshes_->raycastMany(origin, dirs + begin, t_max, count, hits);
+    for (std::size_t k = 0; k < count; ++k) out[begin + k] = sceneOrGround(hits[k], ground[k]);
+  }
+}
+
+std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> Forest::sectionAt(double z_m) const {
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> out;
+  if (!meshes_) return out;
+  for (const Aabb& b : meshes_->boxes()) {
+    if (z_m < b.lo.z() || z_m >= b.hi.z()) continue;
+    const Eigen::Vector2d c[4] = {{b.lo.x(), b.lo.y()}, {b.hi.x(), b.lo.y()}, {b.hi.x(), b.hi.y()},
+                                  {b.lo.x(), b.hi.y()}};
+    for (int k = 0; k < 4; ++k) out.emplace_back(c[k], c[(k + 1) % 4]);
+  }
+  for (const MeshInstance& in : meshes_->instances()) {
+    const double zl = z_m / in.scale;  // the plane in the model's frame
+    const double c = std::cos(in.yaw_rad), s = std::sin(in.yaw_rad);
+    auto toWorld = [&](const Eigen::Vector3d& m) {
+      return Eigen::Vector2d(in.scale * (c * m.x() - s * m.y()) + in.position_m.x(),
+                             in.scale * (s * m.x() + c * m.y()) + in.position_m.y());
+    };
+    for (const Triangle& t : meshes_->models().model(in.model).mesh.triangles()) {
+      const Eigen::Vector3d* v[3] = {&t.a, &t.b, &t.c};
+      // The points where the triangle's edges cross the plane.
+      Eigen::Vector2d cut[2];
+      int n = 0;
+      for (int k = 0; k < 3 && n < 2; ++k) {
+        const Eigen::Vector3d &p = *v[k], &q = *v[(k + 1) % 3];
+        if ((p.z() < zl) == (q.z() < zl)) continue;
+        const double f = (zl - p.z()) / (q.z() - p.z());
+        cut[n++] = toWorld(p + f * (q - p));
+      }
+      if (n == 2) out.emplace_back(cut[0], cut[1]);
+    }
+  }
+  return out;
 }
 
 void Forest::nearestTreePart(const Point3& o, const Point3& d, PartHit& result) const {

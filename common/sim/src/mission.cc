@@ -68,6 +68,11 @@ Status PassageParams::validate() const {
 
 Result<bool> hasPassage(const Forest& forest, const Mission& mission, const PassageParams& params) {
   if (Status s = params.validate(); !s) return s;
+  // A mesh is a surface: its distance is unsigned, so a node inside a trunk may look free. No step between
+  // free nodes crosses a surface when the step (at most cell sqrt(3)) is shorter than twice the clearance
+  // each end keeps (radius - cell sqrt(3) / 2).
+  if (forest.kind() == TreeKind::kMesh && !forest.isOctomap() && params.cell_m * std::sqrt(3.0) >= params.radius_m)
+    return Status::invalid("passage: on mesh trees the cell must be below radius / sqrt(3)");
   const double h = params.cell_m;
   const Point3 lo(std::min(mission.start_m.x(), mission.goal_m.x()) - params.lateral_margin_m,
                   std::min(mission.start_m.y(), mission.goal_m.y()) - params.lateral_margin_m, params.z_lo_m);
@@ -107,7 +112,7 @@ Result<bool> hasPassage(const Forest& forest, const Mission& mission, const Pass
   }
   std::vector<Forest> columns;
   columns.reserve(near.size());
-  for (std::vector<Tree>& trees : near) columns.emplace_back(std::move(trees), forest.sideM());
+  for (std::vector<Tree>& trees : near) columns.push_back(forest.withTrees(std::move(trees)));
   // 0 not looked at, 1 free, 2 blocked, 3 free and reached.
   std::vector<std::uint8_t> state(total, 0);
   auto open = [&](int i, int j, int k) {
@@ -116,7 +121,7 @@ Result<bool> hasPassage(const Forest& forest, const Mission& mission, const Pass
       const Point3 p = centre(i, j, k);
       const int x = static_cast<int>((p.x() - lo.x()) / kColumnM),
                 y = static_cast<int>((p.y() - lo.y()) / kColumnM);
-      s = columns[static_cast<std::size_t>(x) * cy + y].clearanceM(p) >= needed ? 1 : 2;
+      s = columns[static_cast<std::size_t>(x) * cy + y].within(p, needed) ? 2 : 1;
     }
     return s;
   };

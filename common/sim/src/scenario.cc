@@ -19,7 +19,7 @@ Result<StraightFlight> StraightFlight::create(const StraightFlightParams& params
   for (const Tree& t : forest.value().trees()) {
     if ((t.position_m - start).norm() > 2.0 + t.trunk_radius_m) trees.push_back(t);
   }
-  return StraightFlight(params, Forest(std::move(trees), params.forest.side_m));
+  return StraightFlight(params, forest.value().withTrees(std::move(trees)));
 }
 
 CameraFrame StraightFlight::frame(int k) const {

@@ -54,12 +54,21 @@ std::vector<float> StereoRenderer::radiance(const Eigen::Isometry3d& world_T_cam
   const Eigen::Matrix3d r = world_T_camera.linear();
   const Point3 origin = world_T_camera.translation();
   const double inv_f = 1.0 / c.focal_px;
+  std::vector<Point3> dirs(static_cast<std::size_t>(c.width_px));
+  std::vector<double> norms(dirs.size());
+  std::vector<std::optional<RayHit>> hits(dirs.size());
   for (int v = 0; v < c.height_px; ++v) {
+    // A row's rays at once (packets on mesh trees).
     for (int u = 0; u < c.width_px; ++u) {
       const Eigen::Vector3d ray((u - c.cx_px) * inv_f, (v - c.cy_px) * inv_f, 1.0);
-      const double norm = ray.norm();
-      const Eigen::Vector3d dir = r * (ray / norm);
-      const std::optional<RayHit> hit = forest_->raycastHit(origin, dir, params_.max_range_m);
+      norms[static_cast<std::size_t>(u)] = ray.norm();
+      dirs[static_cast<std::size_t>(u)] = r * (ray / norms[static_cast<std::size_t>(u)]);
+    }
+    forest_->raycastHits(origin, dirs.data(), dirs.size(), params_.max_range_m, hits.data());
+    for (int u = 0; u < c.width_px; ++u) {
+      const Eigen::Vector3d& dir = dirs[static_cast<std::size_t>(u)];
+      const double norm = norms[static_cast<std::size_t>(u)];
+      const std::optional<RayHit>& hit = hits[static_cast<std::size_t>(u)];
       double value;
       if (!hit) {
         value = skyRadiance(dir);

@@ -1,4 +1,5 @@
-// Forest generator statistics and the exact clearance and ray queries against brute force.
+// Forest generator statistics and the exact clearance and ray queries against brute force, on cone trees
+// (mesh trees: mesh_forest_test.cc).
 
 #include "scrollgrid/sim/forest.h"
 
@@ -15,6 +16,7 @@ namespace {
 
 ForestParams bigForest(std::uint64_t seed = 3) {
   ForestParams p;
+  p.trees = TreeKind::kCone;
   p.side_m = 100.0;
   p.density_per_m2 = 0.5;  // 5000 trees: tight statistics
   p.seed = seed;
@@ -25,6 +27,7 @@ TEST(ForestGenerate, CountIsRoundedAreaTimesDensity) {
   for (auto [side, density, expected] :
        {std::tuple{50.0, 0.1, 250}, {50.0, 0.05, 125}, {10.0, 0.123, 12}, {7.0, 0.0, 0}}) {
     ForestParams p;
+    p.trees = TreeKind::kCone;
     p.side_m = side;
     p.density_per_m2 = density;
     const Result<Forest> sut = Forest::generate(p);
@@ -35,6 +38,7 @@ TEST(ForestGenerate, CountIsRoundedAreaTimesDensity) {
 
 TEST(ForestGenerate, PoissonCountHasTheDensityAsMean) {
   ForestParams p;
+  p.trees = TreeKind::kCone;
   p.side_m = 20.0;
   p.density_per_m2 = 0.1;
   p.poisson_count = true;
@@ -122,6 +126,7 @@ TEST(ForestGenerate, MeanObstacleRadiusAtFlightHeightsMatchesForestGen) {
 
 TEST(ForestGenerate, SameSeedSameForestOtherSeedOtherForest) {
   ForestParams p;
+  p.trees = TreeKind::kCone;
   p.seed = 42;
   const Forest a = Forest::generate(p).value(), b = Forest::generate(p).value();
   p.seed = 43;
@@ -137,6 +142,7 @@ TEST(ForestGenerate, SameSeedSameForestOtherSeedOtherForest) {
 
 TEST(ForestGenerate, RejectsBadParams) {
   ForestParams p;
+  p.trees = TreeKind::kCone;
   p.side_m = -1.0;
   EXPECT_FALSE(Forest::generate(p).isOk());
   p = {};
@@ -309,6 +315,7 @@ std::optional<double> sphereTrace(const Forest& f, const Point3& o, const Point3
 
 TEST(ForestRaycast, MatchesSphereTracingAndTheBruteForceOverTrees) {
   ForestParams p;
+  p.trees = TreeKind::kCone;
   p.side_m = 30.0;
   p.density_per_m2 = 0.1;
   p.seed = 5;
@@ -395,6 +402,7 @@ int expectIndexMatchesBruteForce(const Forest& sut, std::uint64_t seed, double l
 
 TEST(ForestRaycast, IndexMatchesBruteForceFromAnywhere) {
   ForestParams p;
+  p.trees = TreeKind::kCone;
   p.side_m = 40.0;
   p.density_per_m2 = 0.2;  // overlapping trees, so origins are often inside several
   p.seed = 9;

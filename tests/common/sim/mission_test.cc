@@ -9,6 +9,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <utility>
 
 namespace scrollgrid::sim {
 namespace {
@@ -188,26 +189,30 @@ bool naivePassage(const Forest& forest, const Mission& m, const PassageParams& p
 }
 
 TEST(Passage, EqualsTheNaiveSearchOnRandomForests) {
-  int passable = 0;
-  for (std::uint64_t seed = 1; seed <= 30; ++seed) {
-    ForestParams fp;
-    fp.side_m = 12.0;
-    fp.density_per_m2 = 0.15 + 0.02 * static_cast<double>(seed % 10);
-    fp.seed = seed;
-    const Forest forest = Forest::generate(fp).value();
-    Mission m;
-    m.start_m = Point3(-2.0, 3.0 + 0.2 * static_cast<double>(seed % 30), 1.0);
-    m.goal_m = Point3(14.0, m.start_m.y(), 1.0);
-    PassageParams p;
-    p.cell_m = 0.25;
-    p.lateral_margin_m = 3.0;
-    const bool got = hasPassage(forest, m, p).value();
-    EXPECT_EQ(got, naivePassage(forest, m, p)) << "seed " << seed;
-    passable += got ? 1 : 0;
+  // Mesh trees block far less than cones: they need denser forests for both answers to occur.
+  for (const auto& [kind, density] : {std::pair{TreeKind::kCone, 0.15}, std::pair{TreeKind::kMesh, 1.8}}) {
+    int passable = 0;
+    for (std::uint64_t seed = 1; seed <= 30; ++seed) {
+      ForestParams fp;
+      fp.trees = kind;
+      fp.side_m = 12.0;
+      fp.density_per_m2 = density + 0.02 * static_cast<double>(seed % 10);
+      fp.seed = seed;
+      const Forest forest = Forest::generate(fp).value();
+      Mission m;
+      m.start_m = Point3(-2.0, 3.0 + 0.2 * static_cast<double>(seed % 30), 1.0);
+      m.goal_m = Point3(14.0, m.start_m.y(), 1.0);
+      PassageParams p;
+      p.cell_m = kind == TreeKind::kMesh ? 0.2 : 0.25;
+      p.lateral_margin_m = 3.0;
+      const bool got = hasPassage(forest, m, p).value();
+      EXPECT_EQ(got, naivePassage(forest, m, p)) << toString(kind) << " seed " << seed;
+      passable += got ? 1 : 0;
+    }
+    // Both answers occur, so the comparison covers both.
+    EXPECT_GT(passable, 0) << toString(kind);
+    EXPECT_LT(passable, 30) << toString(kind);
   }
-  // Both answers occur, so the comparison covers both.
-  EXPECT_GT(passable, 0);
-  EXPECT_LT(passable, 30);
 }
 
 }  // namespace

@@ -39,7 +39,10 @@ Result<std::unique_ptr<planning::Planner>> makePlanner(const std::string& name, 
 
 struct FlightConfig {
   std::string map = "multires64x32L3@0.15";  // occupancy::parseGridSpec
-  sim::ForestParams forest;                  // 50 m x 50 m, 0.1 trees/m^2
+  sim::ForestParams forest;                  // 50 m x 50 m, 0.1 trees/m^2, mesh trees
+  // A world file to fly instead of the generated forest: a Gazebo world of forest_gen (.world, .sdf) or an
+  // OctoMap (.bt), sim/world.h.
+  std::string world;
   sim::MissionParams mission;                // start and goal 5 m outside the square, altitude 1 m
   sim::DisparityCameraConfig camera;         // noisy depth by default
   std::string planner = "ewok";
@@ -116,8 +119,16 @@ struct FlightResult {
 sim::ReferenceState controllerReference(const planning::CommittedTrajectory& committed,
                                         const Eigen::Vector3d& hover_m, double yaw_rad, double t_s);
 
-// The trees as CSV (x_m, y_m, trunk_radius_m, crown_base_m, crown_radius_m, height_m), for plots.
+// The forest config flies: its world file, or the forest generated from config.forest.
+Result<sim::Forest> makeForest(const FlightConfig& config);
+
+// The trees as CSV (x_m, y_m, trunk_radius_m, crown_base_m, crown_radius_m, height_m, kind, model,
+// yaw_rad, scale), for plots; for a mesh tree the radii and heights are its model's measurements.
 void writeTreesCsv(std::ostream& out, const sim::Forest& forest, bool header = true);
+
+// The trees' cross-section at z_m as CSV segments (x0_m, y0_m, x1_m, y1_m; Forest::sectionAt), for the plots
+// of mesh and OctoMap forests; only the header for cone trees.
+void writeSectionCsv(std::ostream& out, const sim::Forest& forest, double z_m, bool header = true);
 
 // Called after every replanning tick with the simulated time (progress display).
 using FlightProgress = std::function<void(double time_s, const FlightResult& so_far)>;

@@ -23,6 +23,9 @@ namespace scrollgrid::flight {
 struct TrialsConfig {
   std::vector<std::string> maps{"uniform64@0.15", "uniform64@0.3", "multires64x32L3@0.15"};
   int forests = 5;
+  // World files to fly instead of generated forests (sim/world.h): forest f is worlds[f], and forests is
+  // their number.
+  std::vector<std::string> worlds;
   int trials = 2;  // start-goal lines per forest
   std::vector<double> velocities_m_s{1.0, 1.5, 2.0, 2.5, 3.0};
   double density_per_m2 = 0.1;
@@ -69,7 +72,8 @@ class TrialsJournal {
                                                      bool resume);
   // The runs read back on resume, by run index (outcome and squared jerk; their rows stay as written).
   const std::map<std::size_t, TrialRun>& resumed() const { return resumed_; }
-  // Appends a finished run, and writes dir/forests/forest_<f>.csv (its trees) with its forest's first
+  // Appends a finished run, and writes dir/forests/forest_<f>.csv (its trees), forest_<f>_section.csv (their
+  // cut at flight altitude) and forest_<f>.world (a Gazebo world of generated forests) with its forest's first
   // run, so that an unfinished campaign can be plotted. Thread-safe.
   Status append(std::size_t index, const TrialRun& run);
   // Once every run is in: runs.csv in run order and dir/summary.json over the values in runs.csv. Errors

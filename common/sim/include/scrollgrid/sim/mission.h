@@ -51,6 +51,8 @@ struct PassageParams {
   double cell_m = 0.1;
   Status validate() const;
 };
+// On mesh trees, whose distance is unsigned, cell_m must be below radius_m / sqrt(3) (an error otherwise), so
+// that no step between free nodes passes through a surface.
 Result<bool> hasPassage(const Forest& forest, const Mission& mission, const PassageParams& params);
 
 }  // namespace scrollgrid::sim

@@ -24,6 +24,7 @@ struct DemoOptions {
   double speed_m_s = 3.0;
   double density = 0.1;
   std::uint64_t seed = 1;
+  sim::TreeKind trees = sim::TreeKind::kMesh;
 };
 
 struct LevelCounts {
@@ -76,6 +77,7 @@ int runDemo(const DemoOptions& o) {
   fp.speed_m_s = o.speed_m_s;
   fp.forest.density_per_m2 = o.density;
   fp.forest.seed = o.seed;
+  fp.forest.trees = o.trees;
   Result<sim::StraightFlight> flight = sim::StraightFlight::create(fp);
   if (!made || !flight) {
     std::fprintf(stderr, "demo: %s%s\n", made.status().message().c_str(), flight.status().message().c_str());
@@ -151,6 +153,7 @@ void addDemoCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
   cmd->add_option("--seed", o.seed, "Forest seed")->capture_default_str();
+  addTreesOption(cmd, &o.trees);
   cmd->callback([run] { *run = [] { return runDemo(o); }; });
 }
 

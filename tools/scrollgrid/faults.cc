@@ -24,6 +24,7 @@ struct FaultsOptions {
   int forests = 5;
   std::uint64_t seed = 1;
   double side_m = 20.0, density = 0.03;
+  sim::TreeKind trees = sim::TreeKind::kMesh;
   std::string planner = "guided";
   std::vector<std::string> links = {"disparity", "map_delta", "edt_update", "trajectory"};
   std::vector<std::string> modes = {"drop10", "drop30", "drop50", "burst10"};
@@ -97,6 +98,7 @@ int runFaults(const FaultsOptions& o) {
       c.sim.forest.side_m = o.side_m;
       c.sim.forest.density_per_m2 = o.density;
       c.sim.forest.seed = o.seed + static_cast<std::uint64_t>(fl.forest);
+      c.sim.forest.trees = o.trees;
       c.sim.mission.margin_m = 2.0;
       c.sim.mission.min_clearance_m = 1.0;
       c.sim.camera.mode = sim::DisparityMode::kNoisy;
@@ -187,6 +189,7 @@ void addFaultsCommand(CLI::App& app, std::function<int()>* run) {
       app.add_subcommand("faults", "In-process flights with dropped messages on each link (a table)");
   cmd->add_option("--forests", o->forests, "Forests per link and fault")->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", o->seed, "Seed of the forests and of the faults");
+  addTreesOption(cmd, &o->trees);
   cmd->add_option("--side", o->side_m, "Forest side (m)")->check(CLI::Range(10.0, 100.0));
   cmd->add_option("--density", o->density, "Trees per m^2")->check(CLI::Range(0.0, 0.2));
   cmd->add_option("--planner", o->planner, "ewok | guided");

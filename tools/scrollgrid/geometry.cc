@@ -427,7 +427,12 @@ int runGeometry(const GeometryOptions& o) {
     md << ", " << fmt("%.3f", iou_gen_ok_s.mean) << " (" << fmt("%.3f", iou_gen_ok_s.min) << " - "
        << fmt("%.3f", iou_gen_ok_s.max) << ") over the " << iou_gen_ok.size() << " where our rule is not "
        << "degenerate; degenerate with our meshes (both seeds blocked, every cell occupied): " << degenerate
-       << ", whose .bt is not";
+       << ", whose .bt is not"
+       << (degenerate.find("forest8") != std::string::npos
+               ? " (in forest8 a Tree3 crown triangle crosses the top seed's vertical segment in our meshes, and "
+                 "in Gazebo's mesh as voxelise_test.cc rebuilds it, but forest8.bt holds that cell free: "
+                 "unexplained, ForestGen.Forest8sTopSeedIsBlockedInOurMeshesButFreeInItsOctomap)"
+               : "");
   md << ". Touched cells: " << fmt("%.3f", iou_touch_s.mean) << " (" << fmt("%.3f", iou_touch_s.min) << " - "
      << fmt("%.3f", iou_touch_s.max) << ").\n\n"
      << "Why not 1: forest_gen's octomaps were made from Gazebo's collision mesh of the models, which is not "

@@ -89,6 +89,7 @@ void addTimingCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(1, 1000));
   cmd->add_option("--seed", c.forest.seed, "Seed of the first forest")->capture_default_str();
+  addTreesOption(cmd, &c.forest.trees);
   cmd->add_option("--density", c.forest.density_per_m2, "Trees per square metre")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));

@@ -854,6 +854,22 @@ TEST(ForestGen, Forest6sMeshesBlockBothSeedsLikeItsDegenerateOctomap) {
   EXPECT_EQ(sut, w.bt);
 }
 
+// A discrepancy we cannot explain: in forest8 a crown triangle of a Tree3 (1.5 m^2, nearly horizontal,
+// double-sided) crosses the top seed's vertical segment 7.6 mm above its lower end (z = 4.908 m), so our
+// rule is degenerate, and it stays so with Gazebo's collision mesh as ColladaReader rebuilds it; yet
+// forest8.bt holds that cell free and is not degenerate. The command (docs/results/geometry) reports
+// forest8 apart.
+TEST(ForestGen, Forest8sTopSeedIsBlockedInOurMeshesButFreeInItsOctomap) {
+  const ForestGenWorld w = forestGenWorld(8);
+  FloodFillStats stats;
+  voxeliseGeneratorRule(*w.forest.meshScene(), w.box, w.map.resolution_m, {}, &stats);
+  EXPECT_EQ(stats.seeds_blocked, 2);
+  const Vector3i top = generatorSeeds(w.box, w.map.resolution_m)[0];
+  EXPECT_EQ(top, Vector3i(50, 50, 49));
+  EXPECT_EQ(w.bt[Cells(w.map.bounds, w.map.resolution_m).index(top.x(), top.y(), top.z())], 0);
+  EXPECT_LT(occupiedCount(w.bt), w.bt.size() / 4);
+}
+
 // forest0's mesh world voxelised by the generator rule over forest0.bt's box against forest0.bt. The
 // target was IoU >= 0.8; measured 0.773 (84 524 cells ours, 89 640 in the .bt, 75 957 in both). The
 // trunks agree cell for cell (the layers below 1 m to 97-100 %); the difference is in the branches, at

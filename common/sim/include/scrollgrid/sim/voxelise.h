@@ -6,7 +6,8 @@
 //    is what the README's mesh row counts ("cells touched by a triangle").
 //  - generator rule: what rotors_simulator's gazebo_octomap_plugin did to make forest_gen's octomaps. A
 //    cell is occupied when one of the three axis-aligned segments of length cell_m through its centre
-//    (centre +- cell_m / 2 along x, along y, along z) crosses a triangle; then free space is flood-filled
+//    (centre +- cell_m / 2 along x, along y, along z) crosses a triangle or Gazebo's ground plane
+//    (GeneratorParams; over a box from z = 0 the whole bottom layer); then free space is flood-filled
 //    (6-connected, inside the grid) from two seeds, the cells holding the box's xy centre + cell_m / 2 in
 //    the top and in the bottom layer (a seed in an occupied cell fills nothing), and every free cell that
 //    was not reached is set occupied (enclosed space: the trunks' hollow interiors). When both seeds are

@@ -3,9 +3,10 @@
 # Release (tools/build.sh), launches the pipeline (simulator, stereo, mapper, EDT and planner processes
 # over Cyclone DDS and shared memory) under supervisord in a generated forest, flies to the goal, prints a
 # summary (outcome, time, per-process rates and latencies) and writes the top-down plot
-# results/pipeline/flight/flight.png, then stops everything. Arguments go to the simulator
-# (e.g. --seed 3 --velocity 2.5, or --camera sgbm --rate 8 for rendered stereo matched by the stereo
-# process). The same forest and planner in one process, in simulated time: build/bin/scrollgrid fly
+# results/pipeline/flight/flight.png, then stops everything. The camera renders stereo pairs of the mesh
+# forest at 20 Hz, which the stereo process matches with SGBM. Arguments go to the simulator (e.g. --seed 3
+# --velocity 2.5, --world FILE.world, --trees cone, or --camera noisy for the disparity model instead of
+# rendered pairs). The same forest and planner in one process, in simulated time: build/bin/scrollgrid fly
 # --seed 2 --planner guided.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."

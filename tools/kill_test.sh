@@ -8,7 +8,7 @@
 #   tools/kill_test.sh [--no-build] [SERVICE...]     (default: mapper edt planner stereo)
 #
 # Each service gets its own flight and is killed twice (2 s and 8 s after the flight starts). The stereo
-# service only works in the sgbm camera mode, so its flight runs with --camera sgbm --rate 8.
+# service only works in the sgbm camera mode, so its flight runs with --camera sgbm (the others: noisy).
 # Environment: SCROLLGRID_BUILD_DIR (build). Exit code 1 when a flight collides, a service was not
 # restarted, or shared memory was left.
 set -euo pipefail
@@ -29,8 +29,8 @@ for svc in "${services[@]}"; do
   export SCROLLGRID_RUN_DIR=$(mktemp -d /tmp/scrollgrid-kill.XXXXXX)
   export SCROLLGRID_DOMAIN=$((1 + RANDOM % 200))
   out=$SCROLLGRID_RUN_DIR.out
-  args=(--side 24 --density 0.02 --seed 2 --velocity 1.0)
-  [[ $svc == stereo ]] && args+=(--camera sgbm --rate 8)
+  args=(--side 24 --density 0.02 --seed 2 --velocity 1.0 --camera noisy)
+  [[ $svc == stereo ]] && args=(--side 24 --density 0.02 --seed 2 --velocity 1.0 --camera sgbm)
   echo "== kill -9 $svc (domain $SCROLLGRID_DOMAIN, logs in $SCROLLGRID_RUN_DIR)"
   tools/pipeline.sh --no-build "${args[@]}" >"$out" 2>&1 &
   launcher=$!

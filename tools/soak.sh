@@ -42,7 +42,10 @@ recorder=$!
 trap 'kill "$recorder" 2>/dev/null || true' EXIT
 echo "soak: $minutes min of flight at $rate Hz, successive forests, domain $SCROLLGRID_DOMAIN"
 status=0
-tools/pipeline.sh --no-build --forests 100000 --flight-time "$flight_s" --rate "$rate" "$@" || status=$?
+# The disparity model unless a camera is asked for: rendered pairs do not hold 30 Hz on two cores.
+camera=(--camera noisy)
+for a in "$@"; do [[ $a == --camera ]] && camera=(); done
+tools/pipeline.sh --no-build "${camera[@]}" --forests 100000 --flight-time "$flight_s" --rate "$rate" "$@" || status=$?
 kill -INT "$recorder"
 wait "$recorder" || true
 trap - EXIT

@@ -5,7 +5,7 @@
 # hosts), while each host's own bulk hops (sim -> mapper on A, edt -> planner on B) use shared memory.
 # Flies a short forest to the goal, prints the outcome and tears everything down.
 #
-#   tools/two_hosts.sh [--no-build] [SIM ARGS...]    (default: --side 20 --density 0.02 --seed 2 --velocity 1.0)
+#   tools/two_hosts.sh [--no-build] [SIM ARGS...]    (default: --camera noisy --side 20 --density 0.02 --seed 2 --velocity 1.0)
 #
 # Needs root and `ip netns` (iproute2). Exits 77 (skipped), saying why, when namespaces cannot be made.
 # Environment: SCROLLGRID_BUILD_DIR (build), SCROLLGRID_RUN_DIR (results/two_hosts), SCROLLGRID_DOMAIN.
@@ -16,7 +16,7 @@ root=$PWD
 build=1
 if [[ ${1:-} == --no-build ]]; then build=0; shift; fi
 sim_args=("$@")
-[[ ${#sim_args[@]} -gt 0 ]] || sim_args=(--side 20 --density 0.02 --seed 2 --velocity 1.0)
+[[ ${#sim_args[@]} -gt 0 ]] || sim_args=(--camera noisy --side 20 --density 0.02 --seed 2 --velocity 1.0)
 if [[ $build == 1 ]]; then
   tools/setup.sh
   tools/build.sh

@@ -4,8 +4,9 @@ sim:
   density: 0.1         # trees per square metre
   side_m: 50.0         # forest square
   max_velocity_m_s: 2.0
-  camera: noisy        # noisy | ideal | sgbm
+  camera: sgbm         # sgbm (rendered pairs, matched by the stereo process) | noisy | ideal
   rate_hz: 20.0        # camera (and odometry) rate
+  render_threads: 2    # a pair's left and right images rendered at once (20 Hz holds on 2 cores)
 stereo:                # matches the pairs of camera: sgbm (OpenCV StereoSGBM)
   block_size: 5
   num_disparities: 0   # 0: the VI-Sensor's 64 scaled with the pair's width

@@ -90,6 +90,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.1, 20.0));
   app.add_option("--camera", camera, "noisy | ideal | sgbm");
   app.add_option("--rate", rate_hz, "Camera rate, Hz")->check(CLI::Range(1.0, 100.0));
+  app.add_option("--render-threads", config.camera.render.threads,
+                 "Threads rendering a stereo pair (sgbm camera): 1, or 2 (left and right at once)")
+      ->check(CLI::Range(1, 2));
   app.add_option("--out", out, "Where the flight's summary goes");
   CLI11_PARSE(app, argc, argv);
   Result<ConfigSection> cfg = ConfigSection::load(app, "sim", common);
@@ -103,6 +106,7 @@ int main(int argc, char** argv) {
       .read("trees", &trees, "--trees")
       .read("world", &config.world, "--world")
       .read("rate_hz", &rate_hz, "--rate")
+      .read("render_threads", &config.camera.render.threads, "--render-threads")
       .read("forests", &config.forests, "--forests")
       .read("flight_time_s", &config.flight_time_s, "--flight-time");
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;

@@ -19,7 +19,7 @@ fail() {
 }
 
 out=$(mktemp /tmp/scrollgrid-it-out.XXXXXX)
-tools/pipeline.sh --no-build --side 24 --density 0.02 --seed 2 --velocity 1.0 > "$out" 2>&1 &
+tools/pipeline.sh --no-build --camera noisy --side 24 --density 0.02 --seed 2 --velocity 1.0 > "$out" 2>&1 &
 launcher=$!
 # Faults once the flight runs: kill -9 each service, then swap planners.
 for _ in $(seq 60); do grep -q "flying" "$SCROLLGRID_RUN_DIR/sim.log" 2>/dev/null && break; sleep 0.5; done
@@ -45,7 +45,7 @@ ls /dev/shm | grep -q "^scrollgrid\.$SCROLLGRID_DOMAIN\." && fail "shared memory
 rm -rf "$SCROLLGRID_RUN_DIR"
 
 echo "== without shared memory"
-SCROLLGRID_SHM=0 tools/pipeline.sh --no-build --side 20 --density 0.03 --seed 2 > "$out" 2>&1 || fail "tools/pipeline.sh failed"
+SCROLLGRID_SHM=0 tools/pipeline.sh --no-build --camera noisy --side 20 --density 0.03 --seed 2 > "$out" 2>&1 || fail "tools/pipeline.sh failed"
 tail -n 8 "$out"
 grep -q '"outcome": "success"' "$SCROLLGRID_RUN_DIR/flight/summary.json" || fail "the flight without shared memory did not reach the goal"
 ls /dev/shm | grep -q "^scrollgrid\.$SCROLLGRID_DOMAIN\." && fail "shared memory used although turned off"

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <sstream>
+#include <thread>
 
 namespace scrollgrid::sim {
 
@@ -30,6 +31,8 @@ Status StereoRenderParams::validate() const {
     why << "max_range_m must be positive";
   else if (!(sun_direction.allFinite() && sun_direction.norm() > 1e-9))
     why << "sun_direction must be nonzero";
+  else if (threads != 1 && threads != 2)
+    why << "threads must be 1 or 2, got " << threads;
   else if (!(ambient >= 0.0 && ambient <= 1.0))
     why << "ambient must be in [0, 1]";
   const std::string s = why.str();
@@ -107,8 +110,17 @@ StereoPair StereoRenderer::render(const Eigen::Isometry3d& world_T_left) {
   pair.baseline_m = params_.baseline_m;
   pair.world_T_left = world_T_left;
   Eigen::Isometry3d world_T_right = world_T_left * Eigen::Translation3d(params_.baseline_m, 0.0, 0.0);
-  pair.left = quantise(radiance(world_T_left));
-  pair.right = quantise(radiance(world_T_right));
+  if (params_.threads == 2) {
+    std::vector<float> right;
+    std::thread worker([&] { right = radiance(world_T_right); });
+    const std::vector<float> left = radiance(world_T_left);
+    worker.join();
+    pair.left = quantise(left);
+    pair.right = quantise(right);
+  } else {
+    pair.left = quantise(radiance(world_T_left));
+    pair.right = quantise(radiance(world_T_right));
+  }
   return pair;
 }
 

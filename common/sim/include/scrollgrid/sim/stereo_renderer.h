@@ -64,6 +64,10 @@ struct StereoRenderParams {
   double ambient = 0.45;                                  // share of light that does not depend on the normal
   TextureParams texture;
   std::uint64_t seed = 1;  // of the pixel noise
+  // 2: the right image is rendered on a second thread while this one renders the left (the same pair:
+  // the noise is drawn afterwards, in order). The simulator process uses 2; campaigns, which fly one
+  // flight per core, keep 1.
+  int threads = 1;
   Status validate() const;
 };
 

@@ -89,7 +89,7 @@ MeshScene::MeshScene(std::shared_ptr<const TreeModels> models, std::vector<MeshI
 }
 
 std::optional<SceneHit> MeshScene::hitItem(std::uint32_t i, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                           double t_max, bool brute_force) const {
+                                           double t_max) const {
   if (i >= instances_.size()) {
     std::optional<SceneHit> h = rayBox(boxes_[i - instances_.size()], o, d, t_max);
     if (h) h->instance = -1;
@@ -99,8 +99,7 @@ std::optional<SceneHit> MeshScene::hitItem(std::uint32_t i, const Eigen::Vector3
   const TreeModel& model = models_->model(instances_[i].model);
   const Eigen::Vector3d ol = pl.toModel(o), dl = pl.dirToModel(d);
   const double t_local = t_max / pl.scale;
-  const std::optional<MeshHit> h =
-      brute_force ? model.mesh.raycastBruteForce(ol, dl, t_local) : model.mesh.raycast(ol, dl, t_local);
+  const std::optional<MeshHit> h = model.mesh.raycastBruteForce(ol, dl, t_local);
   if (!h) return std::nullopt;
   SceneHit out;
   out.t_m = h->t_m * pl.scale;
@@ -213,7 +212,7 @@ void MeshScene::boxHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, doubl
   const auto n = static_cast<std::uint32_t>(instances_.size());
   top_.raycast(o, d, *best ? (*best)->t_m : t_max, [&](std::uint32_t i, double& t_lim) {
     if (i < n) return;
-    const std::optional<SceneHit> h = hitItem(i, o, d, t_lim, false);
+    const std::optional<SceneHit> h = hitItem(i, o, d, t_lim);
     if (h && (!*best || h->t_m < (*best)->t_m)) *best = h, t_lim = h->t_m;
   });
 }
@@ -292,7 +291,7 @@ std::optional<SceneHit> MeshScene::raycastBruteForce(const Eigen::Vector3d& o, c
   std::optional<SceneHit> best;
   const auto n = static_cast<std::uint32_t>(instances_.size() + boxes_.size());
   for (std::uint32_t i = 0; i < n; ++i) {
-    const std::optional<SceneHit> h = hitItem(i, o, d, best ? best->t_m : t_max, true);
+    const std::optional<SceneHit> h = hitItem(i, o, d, best ? best->t_m : t_max);
     if (h && (!best || h->t_m < best->t_m)) best = h;
   }
   return best;

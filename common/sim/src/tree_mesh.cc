@@ -106,19 +106,6 @@ MeshHit TriangleMesh::hitAt(double t, std::uint32_t tri, const Eigen::Vector3d& 
   return {t, tri, n};
 }
 
-std::optional<MeshHit> TriangleMesh::raycast(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                             double t_max) const {
-  std::uint32_t best = ~0u;
-  double best_t = t_max;
-  bvh_.raycast(o, d, t_max, [&](std::uint32_t i, double& t_lim) {
-    const std::optional<double> t = rayTriangle(o, d, triangles_[i], t_lim);
-    // Ties go to the lower index, as in the brute-force scan.
-    if (t && (*t < best_t || (*t == best_t && i < best))) best_t = *t, best = i, t_lim = *t;
-  });
-  if (best == ~0u) return std::nullopt;
-  return hitAt(best_t, best, d);
-}
-
 std::optional<MeshHit> TriangleMesh::raycastBruteForce(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
                                                        double t_max) const {
   std::uint32_t best = ~0u;

@@ -183,7 +183,9 @@ TEST(BoxQueries, MatchReferencesOnRandomCases) {
     }
     if (first < 0.0) {
       // A graze the march may step over.
-      if (h) ASSERT_LT(boxSignedDistance(box, p + h->t_m * d), 1e-9);
+      if (h) {
+        ASSERT_LT(boxSignedDistance(box, p + h->t_m * d), 1e-9);
+      }
       continue;
     }
     ASSERT_TRUE(h.has_value()) << "case " << i;

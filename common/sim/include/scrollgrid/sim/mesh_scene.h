@@ -69,9 +69,9 @@ class MeshScene {
     Eigen::Vector3d dirToModel(const Eigen::Vector3d& w) const;   // a world direction (rotation only)
     Eigen::Vector3d dirToWorld(const Eigen::Vector3d& m) const;
   };
-  // The hit of item i (instance or box) before t_max, in world units.
+  // The hit of item i (instance, in double precision testing every triangle, or box) before t_max.
   std::optional<SceneHit> hitItem(std::uint32_t i, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                  double t_max, bool brute_force) const;
+                                  double t_max) const;
   // The hit on triangle prim of Embree's scene.
   std::optional<SceneHit> treeHit(unsigned prim, const Eigen::Vector3d& world_normal, double t_m,
                                   const Eigen::Vector3d& d) const;

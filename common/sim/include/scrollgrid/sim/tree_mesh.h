@@ -43,17 +43,17 @@ class TriangleMesh {
 
   const std::vector<Triangle>& triangles() const { return triangles_; }
   const Aabb& bounds() const { return bounds_; }
-  // The first hit along the ray (d need not be unit: t is in units of |d|) within (0, t_max].
-  std::optional<MeshHit> raycast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max) const;
   // Unsigned distance from p to the surface when it is below max_m, else infinity (a pruned search).
   double distanceM(const Eigen::Vector3d& p,
                    double max_m = std::numeric_limits<double>::infinity()) const;
   // Whether any triangle lies within r_m of p (stops at the first).
   bool within(const Eigen::Vector3d& p, double r_m) const;
-  // The same queries testing every triangle (the oracles of the BVH in tests).
+  // distanceM testing every triangle (the oracle of the BVH in tests).
+  double distanceBruteForceM(const Eigen::Vector3d& p) const;
+  // The first hit along the ray (d need not be unit: t is in units of |d|) within (0, t_max], testing
+  // every triangle in double precision: the oracle of the scene's rays (Embree, mesh_scene.h).
   std::optional<MeshHit> raycastBruteForce(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
                                            double t_max) const;
-  double distanceBruteForceM(const Eigen::Vector3d& p) const;
 
  private:
   MeshHit hitAt(double t, std::uint32_t tri, const Eigen::Vector3d& d) const;

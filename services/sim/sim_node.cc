@@ -41,7 +41,8 @@ Result<SimNode> SimNode::create(const SimNodeConfig& config) {
 Status SimNode::enterForest(std::optional<Eigen::Vector2d> start_xy_m, double now_s) {
   sim::ForestParams fp = config_.forest;
   fp.seed += runs_.size();
-  Result<sim::Forest> generated = config_.world.empty() ? sim::Forest::generate(fp) : sim::loadWorld(config_.world);
+  Result<sim::Forest> generated =
+      config_.world.empty() ? sim::Forest::generate(fp) : sim::loadWorld(config_.world);
   if (!generated) return generated.status();
   sim::MissionParams mp = config_.mission;
   mp.seed += runs_.size();

@@ -53,7 +53,8 @@ bool writeSvg(const std::string& path, const sim::Forest& forest, const flight::
   const auto section = forest.sectionAt(altitude_m);
   if (!section.empty()) {
     svg << "<path fill=\"none\" stroke=\"#2e7d32\" stroke-width=\"1.2\" d=\"";
-    for (const auto& [a, b] : section) svg << 'M' << X(a.x()) << ' ' << Y(a.y()) << 'L' << X(b.x()) << ' ' << Y(b.y());
+    for (const auto& [a, b] : section)
+      svg << 'M' << X(a.x()) << ' ' << Y(a.y()) << 'L' << X(b.x()) << ' ' << Y(b.y());
     svg << "\"/>\n";
   }
   for (const sim::Tree& t : forest.trees()) {
@@ -118,10 +119,10 @@ int runFly(FlyOptions& o) {
       c.map.c_str(), c.planner.c_str(), c.max_velocity_m_s, o.camera.c_str(), c.camera_rate_hz,
       c.plan_rate_hz);
   if (!c.world.empty()) {
-    std::printf("world: %s, %.0f m x %.0f m, %s\n\n", c.world.c_str(), forest.value().sideM(),
-                forest.value().sideM(),
-                forest.value().isOctomap() ? "OctoMap leaves"
-                                           : (std::to_string(forest.value().trees().size()) + " mesh trees").c_str());
+    std::printf(
+        "world: %s, %.0f m x %.0f m, %s\n\n", c.world.c_str(), forest.value().sideM(), forest.value().sideM(),
+        forest.value().isOctomap() ? "OctoMap leaves"
+                                   : (std::to_string(forest.value().trees().size()) + " mesh trees").c_str());
   } else {
     std::printf("forest: %.0f m x %.0f m, %.2f trees/m^2, %s trees, seed %llu\n\n", c.forest.side_m,
                 c.forest.side_m, c.forest.density_per_m2, std::string(sim::toString(c.forest.trees)).c_str(),
@@ -210,13 +211,13 @@ int runFly(FlyOptions& o) {
        << ", \"fallback_ticks\": " << r.fallback_ticks << ", \"mean_ms\": {\"scroll\": " << r.times.scroll_ms
        << ", \"occupancy\": " << r.times.occupancy_ms << ", \"edt\": " << r.times.edt_ms
        << ", \"planning\": " << r.times.plan_ms << "}}\n";
-  if (!writeSvg(svg, forest.value(), r, c.mission.altitude_m, title) || !path_csv || !trees_csv || !section_csv ||
-      !json) {
+  if (!writeSvg(svg, forest.value(), r, c.mission.altitude_m, title) || !path_csv || !trees_csv ||
+      !section_csv || !json) {
     std::fprintf(stderr, "fly: writing into %s failed\n", o.out.c_str());
     return 1;
   }
-  std::printf("\nwrote %s (top-down plot), path.csv, ticks.csv, trees.csv, section.csv, %ssummary.json\n", svg.c_str(),
-              forest.value().isOctomap() ? "" : "forest.world, ");
+  std::printf("\nwrote %s (top-down plot), path.csv, ticks.csv, trees.csv, section.csv, %ssummary.json\n",
+              svg.c_str(), forest.value().isOctomap() ? "" : "forest.world, ");
   return r.success() ? 0 : 3;
 }
 

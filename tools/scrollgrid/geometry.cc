@@ -48,7 +48,7 @@ constexpr double kReadmeBt10[kHeights] = {3.0, 5.2, 12.7, 21.6, 36.7};      // t
 constexpr double kReadmeOctomap50[kHeights] = {1.9, 2.4, 8.3, 11.2, 22.2};  // 50 m world, octomap
 constexpr double kReadmeMesh50[kHeights] = {2.2, 3.6, 8.8, 15.9, 29.3};     // 50 m world, touched cells
 constexpr double kReadmeCone50[kHeights] = {5.6, 20.0, 45.0, 51.2, 69.1};   // trunk-and-cone trees
-constexpr double kTolerance = 0.15;  // relative difference that passes
+constexpr double kTolerance = 0.15;                                         // relative difference that passes
 constexpr int kWorlds = 10;
 constexpr int kDegenerateWorld = 6;  // forest6.bt: every leaf occupied
 
@@ -83,7 +83,9 @@ Stat stat(std::vector<double> v) {
   if (v.empty()) return s;
   std::sort(v.begin(), v.end());
   s.min = v.front(), s.max = v.back();
-  const auto rank = [&](double q) { return v[static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1]; };
+  const auto rank = [&](double q) {
+    return v[static_cast<std::size_t>(std::ceil(q * static_cast<double>(v.size()))) - 1];
+  };
   s.p5 = rank(0.05), s.p95 = rank(0.95);
   for (double x : v) s.mean += x;
   s.mean /= static_cast<double>(v.size());
@@ -193,7 +195,8 @@ Result<ForestRow> measureForest(std::uint64_t seed, const GeometryOptions& o) {
   r.generator = areas(gen, full, cell);
   r.generator_low = areas(gen_low, low, cell);
   // x fastest, then y, then z: the low box's cells are the first ones of the full box's.
-  for (std::size_t i = 0; i < gen_low.size() && i < gen.size(); ++i) r.lid_differences += gen[i] != gen_low[i];
+  for (std::size_t i = 0; i < gen_low.size() && i < gen.size(); ++i)
+    r.lid_differences += gen[i] != gen_low[i];
   r.cone = areas(sim::voxeliseTouched(cone.value(), low, cell), low, cell);
   return r;
 }
@@ -236,8 +239,8 @@ std::string markdown(const Comparison& c, int rules = kRules) {
       const HeightStats& st = s.ours[r];
       md << "| " << s.label << ", " << kRuleLabel[r] << ": mean +- sd [5-95 %] (%)";
       for (int h = 0; h < kHeights; ++h)
-        md << " | " << fmt("%.2f", st[h].mean) << " +- " << fmt("%.2f", st[h].sd) << " [" << fmt("%.1f", st[h].p5)
-           << "-" << fmt("%.1f", st[h].p95) << "]";
+        md << " | " << fmt("%.2f", st[h].mean) << " +- " << fmt("%.2f", st[h].sd) << " ["
+           << fmt("%.1f", st[h].p5) << "-" << fmt("%.1f", st[h].p95) << "]";
       md << " |\n| &nbsp;&nbsp; relative difference, within 15 %";
       for (int h = 0; h < kHeights; ++h) {
         md << " | " << fmt("%+.0f %%", 100.0 * (st[h].mean - c.readme[h]) / c.readme[h]) << ' '
@@ -256,8 +259,7 @@ void summaryCsv(std::ostream& csv, const Comparison& c) {
         csv << c.key << ',' << s.key << ',' << kRuleKey[r] << ',' << kHeightsM[h] << ',' << st.n << ','
             << fmt("%.4f", st.mean) << ',' << fmt("%.4f", st.sd) << ',' << fmt("%.4f", st.min) << ','
             << fmt("%.4f", st.max) << ',' << fmt("%.4f", st.p5) << ',' << fmt("%.4f", st.p95) << ','
-            << c.readme[h] << ','
-            << fmt("%.4f", (st.mean - c.readme[h]) / c.readme[h]) << ','
+            << c.readme[h] << ',' << fmt("%.4f", (st.mean - c.readme[h]) / c.readme[h]) << ','
             << (passes(st.mean, c.readme[h]) ? "pass" : "fail") << '\n';
       }
 }
@@ -277,7 +279,8 @@ int runGeometry(const GeometryOptions& o) {
       o.data.empty() ? fs::path(sim::TreeModels::standardDirectory()).parent_path() : fs::path(o.data);
   std::error_code ec;
   fs::create_directories(o.out, ec);
-  if (ec) return std::fprintf(stderr, "geometry: cannot create %s: %s\n", o.out.c_str(), ec.message().c_str()), 1;
+  if (ec)
+    return std::fprintf(stderr, "geometry: cannot create %s: %s\n", o.out.c_str(), ec.message().c_str()), 1;
   const auto start = std::chrono::steady_clock::now();
 
   std::vector<WorldRow> worlds;
@@ -317,14 +320,18 @@ int runGeometry(const GeometryOptions& o) {
     }
   }
   const Stat iou_gen_s = stat(iou_gen), iou_gen_ok_s = stat(iou_gen_ok), iou_touch_s = stat(iou_touch);
-  Comparison c_worlds{"worlds", "the 10 m worlds (0.1 m), mean over the worlds", "the 10 m worlds' octomaps",
-                      kReadmeBt10, {}};
+  Comparison c_worlds{"worlds",
+                      "the 10 m worlds (0.1 m), mean over the worlds",
+                      "the 10 m worlds' octomaps",
+                      kReadmeBt10,
+                      {}};
   c_worlds.sources.push_back(source("bt", "the .bt files", w_bt));
-  c_worlds.sources.push_back(source("generator", "generator rule, all " + std::to_string(w_gen.size()), w_gen));
+  c_worlds.sources.push_back(
+      source("generator", "generator rule, all " + std::to_string(w_gen.size()), w_gen));
   if (w_gen_ok.size() != w_gen.size())
-    c_worlds.sources.push_back(source("generator_nondegenerate",
-                                      "generator rule, the " + std::to_string(w_gen_ok.size()) + " not degenerate",
-                                      w_gen_ok));
+    c_worlds.sources.push_back(
+        source("generator_nondegenerate",
+               "generator rule, the " + std::to_string(w_gen_ok.size()) + " not degenerate", w_gen_ok));
   c_worlds.sources.push_back(source("touched", "touched cells", w_touch));
 
   // (ii), (iii) summaries.
@@ -354,11 +361,17 @@ int runGeometry(const GeometryOptions& o) {
   }
   if (!f_gen.empty()) enclosed /= static_cast<double>(f_gen.size());
   const double low_top = sim::layerTopM(sim::Box{}, o.cell_m, kHeightsM[kHeights - 1]);
-  Comparison c_mesh{"mesh_touched", "50 m mesh forests, touched cells", "the 50 m world's meshes, touched",
-                    kReadmeMesh50, {}};
+  Comparison c_mesh{"mesh_touched",
+                    "50 m mesh forests, touched cells",
+                    "the 50 m world's meshes, touched",
+                    kReadmeMesh50,
+                    {}};
   c_mesh.sources.push_back(source("touched", "touched cells", f_touch));
-  Comparison c_octo{"mesh_generator", "50 m mesh forests, generator rule", "the 50 m world's octomap",
-                    kReadmeOctomap50, {}};
+  Comparison c_octo{"mesh_generator",
+                    "50 m mesh forests, generator rule",
+                    "the 50 m world's octomap",
+                    kReadmeOctomap50,
+                    {}};
   c_octo.sources.push_back(source("generator",
                                   "generator rule, z 0-" + fmt("%.2f", o.generator_top_m) + " m, the " +
                                       std::to_string(f_gen.size()) + " not degenerate",
@@ -369,8 +382,8 @@ int runGeometry(const GeometryOptions& o) {
                                "generator rule, z 0-" + fmt("%.2f", low_top) + " m, the " +
                                    std::to_string(f_gen_low.size()) + " not degenerate",
                                f_gen_low)};
-  Comparison c_cone{"cone_touched", "50 m cone forests, touched cells (exact)", "trunk-and-cone trees",
-                    kReadmeCone50, {}};
+  Comparison c_cone{
+      "cone_touched", "50 m cone forests, touched cells (exact)", "trunk-and-cone trees", kReadmeCone50, {}};
   c_cone.sources.push_back(source("cone_touched", "touched cells", f_cone));
 
   std::ostringstream cmd;
@@ -384,34 +397,45 @@ int runGeometry(const GeometryOptions& o) {
      << "Made by `" << cmd.str() << "` (tools/scrollgrid/geometry.cc, " << fmt("%.0f", seconds(start))
      << " s). The voxelisations are common/sim/include/scrollgrid/sim/voxelise.h, tested in "
      << "tests/common/sim/voxelise_test.cc; the README rows are common/sim/data/forest_gen/README.md's.\n\n"
-     << "**Rules.** *touched*: a cell is occupied when a triangle meets its closed box (separating-axis test). "
-     << "*generator rule*: rotors_simulator's gazebo_octomap_plugin as forest_gen used it: a cell is occupied "
-     << "when one of the three axis-aligned segments of one cell length through its centre crosses a triangle "
-     << "or Gazebo's ground plane z = 0 (so the whole bottom layer, as in every forest_gen octomap); free space "
+     << "**Rules.** *touched*: a cell is occupied when a triangle meets its closed box (separating-axis "
+        "test). "
+     << "*generator rule*: rotors_simulator's gazebo_octomap_plugin as forest_gen used it: a cell is "
+        "occupied "
+     << "when one of the three axis-aligned segments of one cell length through its centre crosses a "
+        "triangle "
+     << "or Gazebo's ground plane z = 0 (so the whole bottom layer, as in every forest_gen octomap); free "
+        "space "
      << "is flood-filled 6-connected from the cells at the box's xy centre + half a cell in the top and the "
      << "bottom layer (the bottom one always lies in the ground's layer); every free cell not reached is set "
      << "occupied (the trunks' hollow interiors). When both seeds are blocked everything is occupied "
-     << "(forest6.bt). *cone, exact*: a cell is occupied when its closed box meets a trunk cylinder or a solid "
+     << "(forest6.bt). *cone, exact*: a cell is occupied when its closed box meets a trunk cylinder or a "
+        "solid "
      << "crown cone (the box's xy rectangle within the section's radius at the lowest height both share; "
      << "Forest::clearanceM(centre) <= half the cell diagonal would over-estimate and is not used).\n\n"
-     << "**Areas** are per cent of the square's 2D cells whose voxel at the height is occupied, layers counted "
+     << "**Areas** are per cent of the square's 2D cells whose voxel at the height is occupied, layers "
+        "counted "
      << "from z = 0. The primary rule, *layer around h*, is octomap_world.h's occupiedAreaShare (the layer "
-     << "holding h, both layers when h lies on a layer boundary): it reproduces the README's 10 m row exactly "
-     << "and decides pass / fail. *Layer above h* (the half-open layer [k L, (k + 1) L) holding h) and *layer "
-     << "below h* read one layer at a boundary; they are shown because at 0.15 m the heights 0.6, 1.5 and 3.0 m "
+     << "holding h, both layers when h lies on a layer boundary): it reproduces the README's 10 m row "
+        "exactly "
+     << "and decides pass / fail. *Layer above h* (the half-open layer [k L, (k + 1) L) holding h) and "
+        "*layer "
+     << "below h* read one layer at a boundary; they are shown because at 0.15 m the heights 0.6, 1.5 and "
+        "3.0 m "
      << "lie on boundaries (1.0 and 2.0 m do not, and there the rules agree) and the README does not say how "
      << "its 0.15 m rows read them.\n\n"
      << "## (i) The shared 10 m worlds (0.1 m over the .bt's box [-5, 5]^2 x [0, 5] m; forest6 skipped)\n\n"
-     << "Each world voxelised over the .bt's box moved by +side / 2 = 5 m into the forest's frame (loadWorld's "
+     << "Each world voxelised over the .bt's box moved by +side / 2 = 5 m into the forest's frame "
+        "(loadWorld's "
      << "shift). Areas by the layer around h.\n\n"
-     << "| world | IoU generator rule | IoU touched | .bt cells | generator cells | touched cells | generator "
+     << "| world | IoU generator rule | IoU touched | .bt cells | generator cells | touched cells | "
+        "generator "
         "in .bt | .bt in generator | enclosed | seeds blocked | .bt: 0.6 / 1.0 / 1.5 / 2.0 / 3.0 m (%) | "
         "generator rule (%) | touched (%) |\n"
      << "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---|---|\n";
   for (const WorldRow& w : worlds) {
-    md << "| forest" << w.world << " | " << fmt("%.3f", w.generator.iou()) << " | " << fmt("%.3f", w.touched.iou())
-       << " | " << w.generator.b << " | " << w.generator.a << " | " << w.touched.a << " | "
-       << fmt("%.3f", share(w.generator.both, w.generator.a)) << " | "
+    md << "| forest" << w.world << " | " << fmt("%.3f", w.generator.iou()) << " | "
+       << fmt("%.3f", w.touched.iou()) << " | " << w.generator.b << " | " << w.generator.a << " | "
+       << w.touched.a << " | " << fmt("%.3f", share(w.generator.both, w.generator.a)) << " | "
        << fmt("%.3f", share(w.generator.both, w.generator.b)) << " | " << w.fill.enclosed << " | "
        << w.fill.seeds_blocked << " | " << slashes(w.bt[0]) << " | " << slashes(w.gen[0]) << " | "
        << slashes(w.touch[0]) << " |\n";
@@ -419,28 +443,32 @@ int runGeometry(const GeometryOptions& o) {
   md << "| **mean of " << worlds.size() << "** | **" << fmt("%.3f", iou_gen_s.mean) << "** | **"
      << fmt("%.3f", iou_touch_s.mean) << "** | | | | | | | | | | |\n";
   if (iou_gen_ok.size() != iou_gen.size())
-    md << "| **mean of the " << iou_gen_ok.size() << " not degenerate** | **" << fmt("%.3f", iou_gen_ok_s.mean)
-       << "** | | | | | | | | | | | |\n";
-  md << "\nIoU of the generator rule: " << fmt("%.3f", iou_gen_s.mean) << " over all " << iou_gen.size() << " ("
-     << fmt("%.3f", iou_gen_s.min) << " - " << fmt("%.3f", iou_gen_s.max) << ")";
+    md << "| **mean of the " << iou_gen_ok.size() << " not degenerate** | **"
+       << fmt("%.3f", iou_gen_ok_s.mean) << "** | | | | | | | | | | | |\n";
+  md << "\nIoU of the generator rule: " << fmt("%.3f", iou_gen_s.mean) << " over all " << iou_gen.size()
+     << " (" << fmt("%.3f", iou_gen_s.min) << " - " << fmt("%.3f", iou_gen_s.max) << ")";
   if (!degenerate.empty())
     md << ", " << fmt("%.3f", iou_gen_ok_s.mean) << " (" << fmt("%.3f", iou_gen_ok_s.min) << " - "
        << fmt("%.3f", iou_gen_ok_s.max) << ") over the " << iou_gen_ok.size() << " where our rule is not "
        << "degenerate; degenerate with our meshes (both seeds blocked, every cell occupied): " << degenerate
        << ", whose .bt is not"
        << (degenerate.find("forest8") != std::string::npos
-               ? " (in forest8 a Tree3 crown triangle crosses the top seed's vertical segment in our meshes, and "
+               ? " (in forest8 a Tree3 crown triangle crosses the top seed's vertical segment in our meshes, "
+                 "and "
                  "in Gazebo's mesh as voxelise_test.cc rebuilds it, but forest8.bt holds that cell free: "
                  "unexplained, ForestGen.Forest8sTopSeedIsBlockedInOurMeshesButFreeInItsOctomap)"
                : "");
   md << ". Touched cells: " << fmt("%.3f", iou_touch_s.mean) << " (" << fmt("%.3f", iou_touch_s.min) << " - "
      << fmt("%.3f", iou_touch_s.max) << ").\n\n"
      << "Why not 1: forest_gen's octomaps were made from Gazebo's collision mesh of the models, which is not "
-        "their triangles. Gazebo's COLLADA loader also loads the files' `<lines>` (SketchUp's edges) as submeshes "
-        "and ODE reads the concatenated index buffer three indices at a time, so the edges' end points become "
+        "their triangles. Gazebo's COLLADA loader also loads the files' `<lines>` (SketchUp's edges) as "
+        "submeshes "
+        "and ODE reads the concatenated index buffer three indices at a time, so the edges' end points "
+        "become "
         "triangle corners and every `<lines>` element of a length not a multiple of 3 regroups the triangles "
         "after it. With that mesh rebuilt from the files, forest0's IoU rises from 0.773 to 0.885 "
-        "(voxelise_test.cc, ForestGen.GazebosCollisionMeshOfTheLinesAndTrianglesExplainsTheRest; this reading "
+        "(voxelise_test.cc, ForestGen.GazebosCollisionMeshOfTheLinesAndTrianglesExplainsTheRest; this "
+        "reading "
         "of Gazebo is our hypothesis, supported by that number). The trunks agree cell for cell; the "
         "differences lie in the branches, one cell from a surface, mostly pockets between branches that "
         "Gazebo's extra triangles close and the flood fill then fills.\n\n"
@@ -448,21 +476,25 @@ int runGeometry(const GeometryOptions& o) {
      << markdown(c_worlds, 1) << '\n'
      << "## (ii) Generated 50 m x 50 m mesh forests (0.1 trees/m^2, ForestParams defaults, seeds 1.."
      << o.forests << ", " << o.cell_m << " m)\n\n"
-     << "Our forests are new draws of forest_gen's placement (" << (forests.empty() ? 0 : forests.front().trees)
+     << "Our forests are new draws of forest_gen's placement ("
+     << (forests.empty() ? 0 : forests.front().trees)
      << " trees each), not the README's 50 m world, whose poses we do not have: the spread over the forests "
      << "says how far one world may lie from the mean. Touched cells over z 0-" << fmt("%.2f", low_top)
      << " m (the layers the heights read; touched is local). The generator rule over z 0-"
      << fmt("%.2f", o.generator_top_m)
-     << " m, the height of forest_gen's octomap boxes: its flood fill is global, and a lid lower than that can "
+     << " m, the height of forest_gen's octomap boxes: its flood fill is global, and a lid lower than that "
+        "can "
         "only enclose more (paths that rise above the lid are cut), while the trunks' interiors, closed "
         "laterally, are enclosed either way. Measured: over z 0-"
      << fmt("%.2f", low_top) << " m the two boxes differ in " << lid_differences << " cells over the "
-     << lid_compared << " forests where neither is degenerate (pockets that open only upwards), which moves no "
+     << lid_compared
+     << " forests where neither is degenerate (pockets that open only upwards), which moves no "
      << "area by more than " << fmt("%.2f", lid_max_points) << " percentage points (summary.csv, "
      << "mesh_generator_low_lid); but the lid decides where the top seed lies: degenerate with the 5 m box: "
-     << (degenerate_forests.empty() ? std::string("none") : "seeds " + degenerate_forests) << "; with the low lid: "
-     << (degenerate_low.empty() ? std::string("none") : "seeds " + degenerate_low)
-     << ". A degenerate forest (both seeds blocked: the bottom one always lies in the ground's layer, the top "
+     << (degenerate_forests.empty() ? std::string("none") : "seeds " + degenerate_forests)
+     << "; with the low lid: " << (degenerate_low.empty() ? std::string("none") : "seeds " + degenerate_low)
+     << ". A degenerate forest (both seeds blocked: the bottom one always lies in the ground's layer, the "
+        "top "
         "one here in a crown) comes out all occupied, like forest_gen's forest6.bt, and is left out of the "
         "generator rule's statistics as forest_gen left out forest6. Enclosed cells per forest: "
      << fmt("%.0f", enclosed) << " on average.\n\n"
@@ -479,8 +511,9 @@ int runGeometry(const GeometryOptions& o) {
   std::ofstream readme(out / "README.md");
   readme << md.str();
   std::ofstream summary(out / "summary.csv");
-  summary << "comparison,source,layer_rule,height_m,n,mean_pct,sd_pct,min_pct,max_pct,p5_pct,p95_pct,readme_pct,"
-             "relative_difference,within_15pct\n";
+  summary
+      << "comparison,source,layer_rule,height_m,n,mean_pct,sd_pct,min_pct,max_pct,p5_pct,p95_pct,readme_pct,"
+         "relative_difference,within_15pct\n";
   for (const Comparison* c : {&c_worlds, &c_mesh, &c_octo, &c_octo_low, &c_cone}) summaryCsv(summary, *c);
   std::ofstream wcsv(out / "worlds.csv");
   wcsv << "world,iou_generator,iou_touched,cells_bt,cells_generator,cells_touched,cells_generator_and_bt,"
@@ -490,9 +523,10 @@ int runGeometry(const GeometryOptions& o) {
       for (double h : kHeightsM) wcsv << ",area_" << s << '_' << kRuleKey[r] << '_' << h << "m_pct";
   wcsv << '\n';
   for (const WorldRow& w : worlds) {
-    wcsv << "forest" << w.world << ',' << fmt("%.5f", w.generator.iou()) << ',' << fmt("%.5f", w.touched.iou())
-         << ',' << w.generator.b << ',' << w.generator.a << ',' << w.touched.a << ',' << w.generator.both << ','
-         << w.touched.both << ',' << w.fill.enclosed << ',' << w.fill.seeds_blocked;
+    wcsv << "forest" << w.world << ',' << fmt("%.5f", w.generator.iou()) << ','
+         << fmt("%.5f", w.touched.iou()) << ',' << w.generator.b << ',' << w.generator.a << ',' << w.touched.a
+         << ',' << w.generator.both << ',' << w.touched.both << ',' << w.fill.enclosed << ','
+         << w.fill.seeds_blocked;
     for (const RuleAreas* a : {&w.bt, &w.gen, &w.touch})
       for (const Areas& per : *a)
         for (double v : per) wcsv << ',' << fmt("%.4f", v);
@@ -514,10 +548,11 @@ int runGeometry(const GeometryOptions& o) {
         fcsv << ',' << f.fill.enclosed << ',' << f.lid_differences << '\n';
       }
   }
-  if (!readme || !summary || !wcsv || !fcsv) return std::fprintf(stderr, "geometry: cannot write into %s\n", o.out.c_str()), 1;
+  if (!readme || !summary || !wcsv || !fcsv)
+    return std::fprintf(stderr, "geometry: cannot write into %s\n", o.out.c_str()), 1;
   std::printf("%s", md.str().c_str());
-  std::fprintf(stderr, "geometry: wrote %s/{README.md,summary.csv,worlds.csv,forests.csv} [%.1f s]\n", o.out.c_str(),
-               seconds(start));
+  std::fprintf(stderr, "geometry: wrote %s/{README.md,summary.csv,worlds.csv,forests.csv} [%.1f s]\n",
+               o.out.c_str(), seconds(start));
   return 0;
 }
 
@@ -531,11 +566,13 @@ void addGeometryCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(1, 10000));
   cmd->add_option("--out", o->out, "Output directory")->capture_default_str();
-  cmd->add_option("--data", o->data, "forest_gen's directory (worlds/, octomaps/); default: the project's copy");
+  cmd->add_option("--data", o->data,
+                  "forest_gen's directory (worlds/, octomaps/); default: the project's copy");
   cmd->add_option("--cell", o->cell_m, "Cell edge of the generated forests' grids, m")
       ->capture_default_str()
       ->check(CLI::Range(0.02, 1.0));
-  cmd->add_option("--generator-top", o->generator_top_m, "Top of the generator rule's box for the 50 m forests, m")
+  cmd->add_option("--generator-top", o->generator_top_m,
+                  "Top of the generator rule's box for the 50 m forests, m")
       ->capture_default_str()
       ->check(CLI::Range(0.5, 20.0));
   cmd->callback([run, o] { *run = [o] { return runGeometry(*o); }; });

@@ -66,7 +66,8 @@ void writeTreesCsv(std::ostream& out, const sim::Forest& forest, bool header) {
 
 void writeSectionCsv(std::ostream& out, const sim::Forest& forest, double z_m, bool header) {
   if (header) out << "x0_m,y0_m,x1_m,y1_m\n";
-  for (const auto& [a, b] : forest.sectionAt(z_m)) out << a.x() << ',' << a.y() << ',' << b.x() << ',' << b.y() << '\n';
+  for (const auto& [a, b] : forest.sectionAt(z_m))
+    out << a.x() << ',' << a.y() << ',' << b.x() << ',' << b.y() << '\n';
 }
 
 Result<sim::Forest> makeForest(const FlightConfig& config) {

@@ -1,13 +1,14 @@
 #include "scrollgrid/sim/forest.h"
 
-#include "scrollgrid/sim/mesh_scene.h"
-#include "scrollgrid/sim/octomap_world.h"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <sstream>
+
+#include "scrollgrid/sim/mesh_scene.h"
+#include "scrollgrid/sim/octomap_world.h"
+
 namespace scrollgrid::sim {
 namespace {
 
@@ -291,7 +292,8 @@ Result<Forest> Forest::withMeshTrees(std::vector<Tree> trees, double side_m) {
   for (Tree& t : trees) {
     if (t.shape < 0 || t.shape >= kNumTreeModels || !(t.scale > 0.0) || !std::isfinite(t.scale) ||
         !t.position_m.allFinite() || !std::isfinite(t.yaw_rad)) {
-      return Status::invalid("mesh tree: needs a model index 0-5, a finite position and yaw and a positive scale");
+      return Status::invalid(
+          "mesh tree: needs a model index 0-5, a finite position and yaw and a positive scale");
     }
     const TreeModel& m = models.value()->model(t.shape);
     t.trunk_radius_m = m.trunk_radius_m * t.scale;
@@ -486,7 +488,8 @@ std::optional<double> Forest::raycast(const Point3& o, const Point3& d, double m
   const std::optional<RayHit> ground = hitGround(o, d, max_range_m);
   if (ground && ground->t_m == 0.0) return 0.0;
   if (meshes_) {
-    const std::optional<RayHit> h = sceneOrGround(meshes_->raycast(o, d, ground ? ground->t_m : max_range_m), ground);
+    const std::optional<RayHit> h =
+        sceneOrGround(meshes_->raycast(o, d, ground ? ground->t_m : max_range_m), ground);
     if (!h) return std::nullopt;
     return h->t_m;
   }
@@ -537,8 +540,8 @@ std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> Forest::sectionAt(doubl
   if (!meshes_) return out;
   for (const Aabb& b : meshes_->boxes()) {
     if (z_m < b.lo.z() || z_m >= b.hi.z()) continue;
-    const Eigen::Vector2d c[4] = {{b.lo.x(), b.lo.y()}, {b.hi.x(), b.lo.y()}, {b.hi.x(), b.hi.y()},
-                                  {b.lo.x(), b.hi.y()}};
+    const Eigen::Vector2d c[4] = {
+        {b.lo.x(), b.lo.y()}, {b.hi.x(), b.lo.y()}, {b.hi.x(), b.hi.y()}, {b.lo.x(), b.hi.y()}};
     for (int k = 0; k < 4; ++k) out.emplace_back(c[k], c[(k + 1) % 4]);
   }
   for (const MeshInstance& in : meshes_->instances()) {

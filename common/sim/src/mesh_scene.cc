@@ -48,7 +48,8 @@ std::optional<SceneHit> rayBox(const Aabb& box, const Eigen::Vector3d& o, const 
 
 Eigen::Vector3d MeshScene::Placed::toModel(const Eigen::Vector3d& w) const {
   const Eigen::Vector3d r = w - offset;
-  return Eigen::Vector3d(cos_yaw * r.x() + sin_yaw * r.y(), -sin_yaw * r.x() + cos_yaw * r.y(), r.z()) / scale;
+  return Eigen::Vector3d(cos_yaw * r.x() + sin_yaw * r.y(), -sin_yaw * r.x() + cos_yaw * r.y(), r.z()) /
+         scale;
 }
 
 Eigen::Vector3d MeshScene::Placed::dirToModel(const Eigen::Vector3d& w) const {
@@ -66,9 +67,9 @@ MeshScene::MeshScene(std::shared_ptr<const TreeModels> models, std::vector<MeshI
   std::vector<Aabb> items;
   items.reserve(instances_.size() + boxes_.size());
   for (const MeshInstance& in : instances_) {
-    SCROLLGRID_CHECK(in.scale > 0.0 && std::isfinite(in.scale) && in.position_m.allFinite() &&
-                         std::isfinite(in.yaw_rad),
-                     "instances need a finite pose and a positive scale");
+    SCROLLGRID_CHECK(
+        in.scale > 0.0 && std::isfinite(in.scale) && in.position_m.allFinite() && std::isfinite(in.yaw_rad),
+        "instances need a finite pose and a positive scale");
     const Placed pl{std::cos(in.yaw_rad), std::sin(in.yaw_rad), in.scale,
                     Eigen::Vector3d(in.position_m.x(), in.position_m.y(), 0.0)};
     placed_.push_back(pl);
@@ -82,14 +83,15 @@ MeshScene::MeshScene(std::shared_ptr<const TreeModels> models, std::vector<MeshI
     items.push_back(world);
   }
   for (const Aabb& b : boxes_) {
-    SCROLLGRID_CHECK(!b.empty() && b.lo.allFinite() && b.hi.allFinite(), "boxes must be finite and non-empty");
+    SCROLLGRID_CHECK(!b.empty() && b.lo.allFinite() && b.hi.allFinite(),
+                     "boxes must be finite and non-empty");
     items.push_back(b);
   }
   top_ = Bvh(items, 2);
 }
 
-std::optional<SceneHit> MeshScene::hitItem(std::uint32_t i, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                           double t_max) const {
+std::optional<SceneHit> MeshScene::hitItem(std::uint32_t i, const Eigen::Vector3d& o,
+                                           const Eigen::Vector3d& d, double t_max) const {
   if (i >= instances_.size()) {
     std::optional<SceneHit> h = rayBox(boxes_[i - instances_.size()], o, d, t_max);
     if (h) h->instance = -1;
@@ -163,8 +165,8 @@ const MeshScene::RayScene& MeshScene::rayScene() const {
       RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
       auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                             3 * sizeof(float), 3 * total));
-      auto* idx = static_cast<unsigned*>(
-          rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), total));
+      auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+          g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), total));
       std::size_t t = 0;
       for (std::size_t i = 0; i < instances_.size(); ++i) {
         const Placed& pl = placed_[i];
@@ -278,8 +280,9 @@ void MeshScene::raycastMany(const Eigen::Vector3d& o, const Eigen::Vector3d* dir
       rtcIntersect16(valid, rayScene().scene, &context, &rh);
       for (std::size_t k = 0; k < count; ++k) {
         if (rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-        out[begin + k] = treeHit(rh.hit.primID[k], Eigen::Vector3d(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]),
-                                 std::min<double>(rh.ray.tfar[k], t_max[begin + k]), dirs[begin + k]);
+        out[begin + k] =
+            treeHit(rh.hit.primID[k], Eigen::Vector3d(rh.hit.Ng_x[k], rh.hit.Ng_y[k], rh.hit.Ng_z[k]),
+                    std::min<double>(rh.ray.tfar[k], t_max[begin + k]), dirs[begin + k]);
       }
     }
     for (std::size_t k = 0; k < count; ++k) boxHit(o, dirs[begin + k], t_max[begin + k], &out[begin + k]);
@@ -318,7 +321,8 @@ double MeshScene::distanceM(const Eigen::Vector3d& p, double max_m, int* nearest
       best_sq = d <= 0.0 ? 0.0 : d * d;
     }
   });
-  if (nearest != nullptr) *nearest = best_item >= 0 && best_item < static_cast<int>(instances_.size()) ? best_item : -1;
+  if (nearest != nullptr)
+    *nearest = best_item >= 0 && best_item < static_cast<int>(instances_.size()) ? best_item : -1;
   return best;
 }
 
@@ -330,7 +334,8 @@ double MeshScene::distanceBruteForceM(const Eigen::Vector3d& p, int* nearest) co
     const double d = itemDistanceM(i, p, kInf, true);
     if (d < best) best = d, best_item = static_cast<int>(i);
   }
-  if (nearest != nullptr) *nearest = best_item >= 0 && best_item < static_cast<int>(instances_.size()) ? best_item : -1;
+  if (nearest != nullptr)
+    *nearest = best_item >= 0 && best_item < static_cast<int>(instances_.size()) ? best_item : -1;
   return best;
 }
 

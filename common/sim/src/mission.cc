@@ -71,7 +71,8 @@ Result<bool> hasPassage(const Forest& forest, const Mission& mission, const Pass
   // A mesh is a surface: its distance is unsigned, so a node inside a trunk may look free. No step between
   // free nodes crosses a surface when the step (at most cell sqrt(3)) is shorter than twice the clearance
   // each end keeps (radius - cell sqrt(3) / 2).
-  if (forest.kind() == TreeKind::kMesh && !forest.isOctomap() && params.cell_m * std::sqrt(3.0) >= params.radius_m)
+  if (forest.kind() == TreeKind::kMesh && !forest.isOctomap() &&
+      params.cell_m * std::sqrt(3.0) >= params.radius_m)
     return Status::invalid("passage: on mesh trees the cell must be below radius / sqrt(3)");
   const double h = params.cell_m;
   const Point3 lo(std::min(mission.start_m.x(), mission.goal_m.x()) - params.lateral_margin_m,

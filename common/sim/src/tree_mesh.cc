@@ -144,8 +144,7 @@ double TriangleMesh::distanceBruteForceM(const Eigen::Vector3d& p) const {
 
 Result<std::vector<Triangle>> loadMeshFile(const std::string& path) {
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    return Status::invalid("mesh " + path + ": no such file");
+  if (!std::filesystem::is_regular_file(path, ec)) return Status::invalid("mesh " + path + ": no such file");
   Assimp::Importer importer;
   const aiScene* scene = importer.ReadFile(path, aiProcess_Triangulate | aiProcess_PreTransformVertices);
   if (scene == nullptr || (scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0)

@@ -26,7 +26,8 @@ struct Grid {
   Eigen::Vector3i n;
   std::size_t size() const { return static_cast<std::size_t>(n.x()) * n.y() * n.z(); }
   std::size_t index(int i, int j, int k) const {
-    return static_cast<std::size_t>(i) + static_cast<std::size_t>(n.x()) * (j + static_cast<std::size_t>(n.y()) * k);
+    return static_cast<std::size_t>(i) +
+           static_cast<std::size_t>(n.x()) * (j + static_cast<std::size_t>(n.y()) * k);
   }
   Eigen::Vector3d centre(int i, int j, int k) const {
     return min_m + Eigen::Vector3d(i + 0.5, j + 0.5, k + 0.5) * cell_m;
@@ -77,7 +78,8 @@ void forEachWorldTriangle(const MeshScene& scene, const Aabb& region, Visit&& vi
     // rejects the triangles above or below the region before they are moved.
     const double z_lo = region.lo.z() / scale, z_hi = region.hi.z() / scale;
     for (const Triangle& t : mesh.triangles()) {
-      if (std::max({t.a.z(), t.b.z(), t.c.z()}) < z_lo || std::min({t.a.z(), t.b.z(), t.c.z()}) > z_hi) continue;
+      if (std::max({t.a.z(), t.b.z(), t.c.z()}) < z_lo || std::min({t.a.z(), t.b.z(), t.c.z()}) > z_hi)
+        continue;
       const Triangle w{toWorld(t.a), toWorld(t.b), toWorld(t.c)};
       if (meets(w.box(), region)) visit(w);
     }
@@ -222,7 +224,8 @@ std::vector<Triangle> worldTriangles(const MeshScene& scene, const Box& region) 
   return out;
 }
 
-std::vector<std::uint8_t> voxeliseTouched(const std::vector<Triangle>& triangles, const Box& box, double cell_m) {
+std::vector<std::uint8_t> voxeliseTouched(const std::vector<Triangle>& triangles, const Box& box,
+                                          double cell_m) {
   const Grid g = makeGrid(box, cell_m);
   std::vector<std::uint8_t> grid(g.size(), 0);
   if (grid.empty()) return grid;
@@ -282,8 +285,8 @@ std::vector<std::uint8_t> voxeliseConeTrees(const std::vector<Tree>& trees, cons
   return grid;
 }
 
-std::vector<std::uint8_t> voxeliseSegments(const std::vector<Triangle>& triangles, const Box& box, double cell_m,
-                                           const GeneratorParams& params) {
+std::vector<std::uint8_t> voxeliseSegments(const std::vector<Triangle>& triangles, const Box& box,
+                                           double cell_m, const GeneratorParams& params) {
   const Grid g = makeGrid(box, cell_m);
   std::vector<std::uint8_t> grid(g.size(), 0);
   if (grid.empty()) return grid;
@@ -322,7 +325,8 @@ FloodFillStats fillEnclosed(std::vector<std::uint8_t>& grid, const Eigen::Vector
   FloodFillStats stats;
   std::vector<Eigen::Vector3i> stack;
   for (const Eigen::Vector3i& s : seeds) {
-    SCROLLGRID_CHECK((s.array() >= 0).all() && (s.array() < dims.array()).all(), "fillEnclosed: seed outside");
+    SCROLLGRID_CHECK((s.array() >= 0).all() && (s.array() < dims.array()).all(),
+                     "fillEnclosed: seed outside");
     std::uint8_t& cell = grid[g.index(s.x(), s.y(), s.z())];
     if (cell == 1) {
       ++stats.seeds_blocked;
@@ -420,7 +424,8 @@ double layerOccupiedShare(const std::vector<std::uint8_t>& grid, const Box& box,
   for (int j = 0; j < g.n.y(); ++j)
     for (int i = 0; i < g.n.x(); ++i) {
       bool any = false;
-      for (int k = static_cast<int>(first); k <= static_cast<int>(last) && !any; ++k) any = grid[g.index(i, j, k)];
+      for (int k = static_cast<int>(first); k <= static_cast<int>(last) && !any; ++k)
+        any = grid[g.index(i, j, k)];
       occupied += any;
     }
   return static_cast<double>(occupied) / (static_cast<double>(g.n.x()) * g.n.y());

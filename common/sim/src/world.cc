@@ -49,20 +49,22 @@ Result<Forest> loadWorld(const std::string& path) {
 }
 
 Status saveWorld(const std::string& path, const Forest& forest) {
-  if (forest.isOctomap()) return Status::invalid("world " + path + ": an OctoMap world has no trees to write");
+  if (forest.isOctomap())
+    return Status::invalid("world " + path + ": an OctoMap world has no trees to write");
   std::vector<TreePlacement> placements;
   placements.reserve(forest.trees().size());
   for (const Tree& t : forest.trees())
-    placements.push_back({t.shape, t.position_m - Eigen::Vector2d::Constant(forest.sideM() / 2.0), t.yaw_rad,
-                          t.scale});
+    placements.push_back(
+        {t.shape, t.position_m - Eigen::Vector2d::Constant(forest.sideM() / 2.0), t.yaw_rad, t.scale});
   if (placements.empty()) return Status::invalid("world " + path + ": the forest has no trees");
   if (Status s = writeWorldFile(path, placements); !s) return s;
   const std::filesystem::path models = std::filesystem::path(path).parent_path() / "models_low_res";
   std::error_code ec;
   if (!std::filesystem::exists(std::filesystem::symlink_status(models, ec))) {
-    std::filesystem::create_directory_symlink(std::filesystem::absolute(TreeModels::standardDirectory()), models,
-                                              ec);
-    if (ec) return Status::invalid("world " + path + ": cannot link the tree models beside it: " + ec.message());
+    std::filesystem::create_directory_symlink(std::filesystem::absolute(TreeModels::standardDirectory()),
+                                              models, ec);
+    if (ec)
+      return Status::invalid("world " + path + ": cannot link the tree models beside it: " + ec.message());
   }
   return Status::ok();
 }

@@ -1,8 +1,6 @@
 // Mesh forests and OctoMap worlds: the scene's BVH queries against brute force, the forest's queries on
 // top of them, and the generator placing forest_gen's models.
 
-#include "scrollgrid/sim/mesh_scene.h"
-
 #include <cmath>
 #include <iomanip>
 #include <random>
@@ -10,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "scrollgrid/sim/forest.h"
+#include "scrollgrid/sim/mesh_scene.h"
 #include "scrollgrid/sim/mission.h"
 #include "scrollgrid/sim/octomap_world.h"
 #include "support/random.h"
@@ -84,7 +83,8 @@ TEST(MeshForest, RaycastEqualsBruteForce) {
     if (i % 2 == 0) d.z() *= 0.2, d.normalize();  // mostly level rays, as the camera's
     const std::optional<RayHit> a = sut.raycastHit(o, d, 20.0), b = sut.raycastHitBruteForce(o, d, 20.0);
     ASSERT_EQ(sut.raycast(o, d, 20.0).has_value(), a.has_value()) << "ray " << i;
-    if (a.has_value() != b.has_value() || (a && b && a->tree != b->tree && std::abs(a->t_m - b->t_m) > 1e-4)) {
+    if (a.has_value() != b.has_value() ||
+        (a && b && a->tree != b->tree && std::abs(a->t_m - b->t_m) > 1e-4)) {
       // Only where the two disagree about a graze: the one that hit found a point on a surface.
       const std::optional<RayHit>& hit = a ? a : b;
       ASSERT_LT(sut.clearanceM(o + hit->t_m * d), 1e-4) << "ray " << i;

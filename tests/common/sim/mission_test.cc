@@ -6,10 +6,10 @@
 #include <array>
 #include <cmath>
 #include <set>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
-#include <utility>
 
 namespace scrollgrid::sim {
 namespace {

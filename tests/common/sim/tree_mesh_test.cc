@@ -54,8 +54,8 @@ std::optional<double> referenceRay(const Vector3d& o, const Vector3d& d, const T
   if (s <= 0.0) return std::nullopt;
   const Vector3d x = o + s * d;
   const double area = n.norm();
-  const double sum = (t.b - x).cross(t.c - x).norm() + (t.c - x).cross(t.a - x).norm() +
-                     (t.a - x).cross(t.b - x).norm();
+  const double sum =
+      (t.b - x).cross(t.c - x).norm() + (t.c - x).cross(t.a - x).norm() + (t.a - x).cross(t.b - x).norm();
   if (sum > area * (1.0 + 1e-9)) return std::nullopt;
   return s;
 }

@@ -14,11 +14,11 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <tinyxml2.h>
 #include <vector>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
-#include <tinyxml2.h>
 
 #include "scrollgrid/sim/forest.h"
 #include "scrollgrid/sim/mesh_scene.h"
@@ -47,12 +47,16 @@ struct Cells {
   Vector3i n;
   Cells(const Box& b, double c) : box(b), cell_m(c), n(voxeliseDims(b, c)) {}
   std::size_t size() const { return static_cast<std::size_t>(n.prod()); }
-  std::size_t index(int i, int j, int k) const { return i + n.x() * (j + static_cast<std::size_t>(n.y()) * k); }
+  std::size_t index(int i, int j, int k) const {
+    return i + n.x() * (j + static_cast<std::size_t>(n.y()) * k);
+  }
   Vector3i cell(std::size_t idx) const {
     return Vector3i(static_cast<int>(idx % n.x()), static_cast<int>((idx / n.x()) % n.y()),
                     static_cast<int>(idx / (static_cast<std::size_t>(n.x()) * n.y())));
   }
-  Vector3d centre(std::size_t idx) const { return box.min_m + (cell(idx).cast<double>().array() + 0.5).matrix() * cell_m; }
+  Vector3d centre(std::size_t idx) const {
+    return box.min_m + (cell(idx).cast<double>().array() + 0.5).matrix() * cell_m;
+  }
 };
 
 // Every triangle against every cell with the SAT.
@@ -83,7 +87,8 @@ bool segmentHitsBruteForce(const std::vector<Triangle>& tris, const Vector3d& ce
   return false;
 }
 
-Grid segmentsBruteForce(const std::vector<Triangle>& tris, const Box& box, double cell_m, bool ground = false) {
+Grid segmentsBruteForce(const std::vector<Triangle>& tris, const Box& box, double cell_m,
+                        bool ground = false) {
   const Cells c(box, cell_m);
   Grid g(c.size(), 0);
   for (std::size_t i = 0; i < g.size(); ++i) g[i] = segmentHitsBruteForce(tris, c.centre(i), cell_m, ground);
@@ -104,9 +109,10 @@ Grid fillEnclosedNaive(Grid g, const Vector3i& n, const std::vector<Vector3i>& s
         for (int i = 0; i < n.x(); ++i) {
           const std::size_t c = idx(i, j, k);
           if (g[c] != 0 || reached[c]) continue;
-          const bool next = (i > 0 && reached[idx(i - 1, j, k)]) || (i + 1 < n.x() && reached[idx(i + 1, j, k)]) ||
-                            (j > 0 && reached[idx(i, j - 1, k)]) || (j + 1 < n.y() && reached[idx(i, j + 1, k)]) ||
-                            (k > 0 && reached[idx(i, j, k - 1)]) || (k + 1 < n.z() && reached[idx(i, j, k + 1)]);
+          const bool next =
+              (i > 0 && reached[idx(i - 1, j, k)]) || (i + 1 < n.x() && reached[idx(i + 1, j, k)]) ||
+              (j > 0 && reached[idx(i, j - 1, k)]) || (j + 1 < n.y() && reached[idx(i, j + 1, k)]) ||
+              (k > 0 && reached[idx(i, j, k - 1)]) || (k + 1 < n.z() && reached[idx(i, j, k + 1)]);
           if (next) reached[c] = 1, changed = true;
         }
   }
@@ -153,7 +159,9 @@ std::size_t countDifferences(const Grid& a, const Grid& b) {
   return n;
 }
 
-std::size_t occupiedCount(const Grid& g) { return static_cast<std::size_t>(std::count(g.begin(), g.end(), 1)); }
+std::size_t occupiedCount(const Grid& g) {
+  return static_cast<std::size_t>(std::count(g.begin(), g.end(), 1));
+}
 
 // ---------------------------------------------------------------------------------------------------
 // Scenes
@@ -182,7 +190,8 @@ std::vector<Triangle> boxSurface(const Vector3d& lo, const Vector3d& hi) {
     return Vector3d((k & 1) ? hi.x() : lo.x(), (k & 2) ? hi.y() : lo.y(), (k & 4) ? hi.z() : lo.z());
   };
   // Faces as corner indices (a quad a b c d split along a-c).
-  const int faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4}, {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
+  const int faces[6][4] = {{0, 1, 3, 2}, {4, 5, 7, 6}, {0, 1, 5, 4},
+                           {2, 3, 7, 6}, {0, 2, 6, 4}, {1, 3, 7, 5}};
   for (const auto& f : faces) {
     out.push_back({corner(f[0]), corner(f[1]), corner(f[2])});
     out.push_back({corner(f[0]), corner(f[2]), corner(f[3])});
@@ -194,7 +203,8 @@ std::vector<Triangle> boxSurface(const Vector3d& lo, const Vector3d& hi) {
 Triangle triangleThroughCentre(const Cells& c, int i, int j, int k) {
   const Vector3d p = c.box.min_m + Vector3d(i + 0.5, j + 0.5, k + 0.5) * c.cell_m;
   const double r = 0.3 * c.cell_m;
-  return {p + Vector3d(-r, -r, 0.0), p + Vector3d(r * 1.3, -r * 0.7, 0.0), p + Vector3d(0.1 * r, r * 1.1, 0.0)};
+  return {p + Vector3d(-r, -r, 0.0), p + Vector3d(r * 1.3, -r * 0.7, 0.0),
+          p + Vector3d(0.1 * r, r * 1.1, 0.0)};
 }
 
 std::shared_ptr<const TreeModels> models() {
@@ -204,9 +214,7 @@ std::shared_ptr<const TreeModels> models() {
 }
 
 // Two turned, scaled trees whose trunks stand in [0, 2]^2 (the models' feet at the origin).
-MeshScene twoTrees() {
-  return MeshScene(models(), {{0, {0.7, 0.8}, 0.9, 0.8}, {4, {1.4, 1.3}, -2.1, 0.45}});
-}
+MeshScene twoTrees() { return MeshScene(models(), {{0, {0.7, 0.8}, 0.9, 0.8}, {4, {1.4, 1.3}, -2.1, 0.45}}); }
 
 // The scene's triangles moved to the world independently of voxelise.cc (Eigen's rotation).
 std::vector<Triangle> worldTrianglesReference(const MeshScene& scene) {
@@ -215,7 +223,8 @@ std::vector<Triangle> worldTrianglesReference(const MeshScene& scene) {
     const Eigen::Matrix3d r = Eigen::AngleAxisd(in.yaw_rad, Vector3d::UnitZ()).toRotationMatrix();
     const Vector3d offset(in.position_m.x(), in.position_m.y(), 0.0);
     for (const Triangle& t : scene.models().model(in.model).mesh.triangles()) {
-      out.push_back({r * (in.scale * t.a) + offset, r * (in.scale * t.b) + offset, r * (in.scale * t.c) + offset});
+      out.push_back(
+          {r * (in.scale * t.a) + offset, r * (in.scale * t.b) + offset, r * (in.scale * t.c) + offset});
     }
   }
   return out;
@@ -347,7 +356,8 @@ TEST(VoxeliseTouched, EqualsBruteForceOnRandomTriangles) {
     const Grid sut = voxeliseTouched(tris, box, 0.1);
     const Grid ref = touchedBruteForce(tris, box, 0.1);
     ASSERT_EQ(sut.size(), 13u * 10u * 8u);
-    EXPECT_EQ(countDifferences(sut, ref), 0u) << "trial " << trial << ", first at " << firstDifference(sut, ref, Cells(box, 0.1));
+    EXPECT_EQ(countDifferences(sut, ref), 0u)
+        << "trial " << trial << ", first at " << firstDifference(sut, ref, Cells(box, 0.1));
     EXPECT_GT(occupiedCount(ref), 20u) << "trial " << trial;
   }
 }
@@ -386,7 +396,8 @@ TEST(VoxeliseSegments, EqualsBruteForceOnRandomTriangles) {
         randomTriangles(rng, 120, Vector3d(-0.2, -0.2, -0.2), Vector3d(1.2, 1.1, 1.0), 0.15 + 0.2 * trial);
     const Grid sut = voxeliseSegments(tris, box, 0.1, kNoGround);
     const Grid ref = segmentsBruteForce(tris, box, 0.1);
-    EXPECT_EQ(countDifferences(sut, ref), 0u) << "trial " << trial << ", first at " << firstDifference(sut, ref, Cells(box, 0.1));
+    EXPECT_EQ(countDifferences(sut, ref), 0u)
+        << "trial " << trial << ", first at " << firstDifference(sut, ref, Cells(box, 0.1));
     EXPECT_GT(occupiedCount(ref), 10u);
     // A segment lies in its cell: every cell the rule marks is touched.
     const Grid touched = voxeliseTouched(tris, box, 0.1);
@@ -531,15 +542,15 @@ TEST(GeneratorRule, RandomScenesWithAHollowBoxEqualTheNaiveRule) {
   const Box box{Vector3d(0, 0, 0), Vector3d(1.0, 1.0, 0.8)};
   for (int trial = 0; trial < 5; ++trial) {
     std::vector<Triangle> tris = boxSurface(kHollowLo, Vector3d(0.67, 0.64, 0.48));
-    const std::vector<Triangle> more = randomTriangles(rng, 40 + 40 * trial, Vector3d(-0.1, -0.1, -0.1),
-                                                       Vector3d(1.1, 1.1, 0.9), 0.3);
+    const std::vector<Triangle> more =
+        randomTriangles(rng, 40 + 40 * trial, Vector3d(-0.1, -0.1, -0.1), Vector3d(1.1, 1.1, 0.9), 0.3);
     tris.insert(tris.end(), more.begin(), more.end());
     for (const bool ground : {false, true}) {
       FloodFillStats stats;
       const Grid sut = voxeliseGeneratorRule(tris, box, 0.1, GeneratorParams{.ground_plane = ground}, &stats);
       const Grid ref = generatorNaive(tris, box, 0.1, ground);
-      EXPECT_EQ(countDifferences(sut, ref), 0u)
-          << "trial " << trial << " ground " << ground << ", first at " << firstDifference(sut, ref, Cells(box, 0.1));
+      EXPECT_EQ(countDifferences(sut, ref), 0u) << "trial " << trial << " ground " << ground << ", first at "
+                                                << firstDifference(sut, ref, Cells(box, 0.1));
       EXPECT_GT(stats.enclosed, 0u) << "trial " << trial;
     }
   }
@@ -570,7 +581,8 @@ TEST(GeneratorRule, TheGroundPlaneFillsTheLayerReachingItAndBlocksTheBottomSeed)
 TEST(GeneratorRule, SceneAndItsWorldTrianglesAgree) {
   const MeshScene scene = twoTrees();
   const Box box{Vector3d(-1, -1, 0), Vector3d(3, 3, 2)};
-  EXPECT_EQ(voxeliseGeneratorRule(scene, box, 0.1), voxeliseGeneratorRule(worldTriangles(scene, box), box, 0.1));
+  EXPECT_EQ(voxeliseGeneratorRule(scene, box, 0.1),
+            voxeliseGeneratorRule(worldTriangles(scene, box), box, 0.1));
 }
 
 // ---------------------------------------------------------------------------------------------------
@@ -603,7 +615,8 @@ TEST(VoxeliseConeTrees, EveryMarkedCellMeetsTheSolidAndNoSampledHitIsMissed) {
       for (const Tree& t : forest.trees()) {
         const Eigen::Vector2d q = t.position_m.cwiseMax(centre.head<2>() - Eigen::Vector2d::Constant(half))
                                       .cwiseMin(centre.head<2>() + Eigen::Vector2d::Constant(half));
-        for (const double z : {std::max(centre.z() - half, 0.0), std::max(centre.z() - half, t.crown_base_m)}) {
+        for (const double z :
+             {std::max(centre.z() - half, 0.0), std::max(centre.z() - half, t.crown_base_m)}) {
           if (z > centre.z() + half) continue;
           const Vector3d w(q.x(), q.y(), z);
           witnessed = witnessed || forest.clearanceM(w) <= 1e-9;
@@ -637,7 +650,8 @@ TEST(LayerOccupiedShare, EqualsOccupiedAreaShareOnForestGenOctomaps) {
   const OctomapWorld& w = map.value();
   const Grid g = voxelise(w, w.bounds, w.resolution_m);
   for (const double h : {0.6, 1.0, 1.5, 2.0, 3.0, 0.05, 4.99}) {
-    EXPECT_DOUBLE_EQ(layerOccupiedShare(g, w.bounds, w.resolution_m, h), occupiedAreaShare(w, h)) << h << " m";
+    EXPECT_DOUBLE_EQ(layerOccupiedShare(g, w.bounds, w.resolution_m, h), occupiedAreaShare(w, h))
+        << h << " m";
   }
 }
 
@@ -792,7 +806,8 @@ std::vector<Triangle> placeModels(const MeshScene& scene, const std::vector<std:
     const Eigen::Matrix3d r = Eigen::AngleAxisd(in.yaw_rad, Vector3d::UnitZ()).toRotationMatrix();
     const Vector3d offset(in.position_m.x(), in.position_m.y(), 0.0);
     for (const Triangle& t : models[in.model])
-      out.push_back({r * (in.scale * t.a) + offset, r * (in.scale * t.b) + offset, r * (in.scale * t.c) + offset});
+      out.push_back(
+          {r * (in.scale * t.a) + offset, r * (in.scale * t.b) + offset, r * (in.scale * t.c) + offset});
   }
   return out;
 }
@@ -896,7 +911,8 @@ TEST(ForestGen, GazebosCollisionMeshOfTheLinesAndTrianglesExplainsTheRest) {
   for (int m = 0; m < kNumTreeModels; ++m) {
     ColladaStreams streams;
     ColladaReader reader;
-    ASSERT_TRUE(reader.read(forestGen("models_low_res/Tree" + std::to_string(m + 1) + ".dae"), &streams)) << m;
+    ASSERT_TRUE(reader.read(forestGen("models_low_res/Tree" + std::to_string(m + 1) + ".dae"), &streams))
+        << m;
     EXPECT_EQ(streams.triangles.size(), scene.models().model(m).mesh.triangles().size()) << "Tree" << m + 1;
     EXPECT_GT(streams.gazebo.size(), streams.triangles.size()) << "Tree" << m + 1;
     triangles[m] = std::move(streams.triangles);

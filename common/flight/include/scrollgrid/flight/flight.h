@@ -43,8 +43,8 @@ struct FlightConfig {
   // A world file to fly instead of the generated forest: a Gazebo world of forest_gen (.world, .sdf) or an
   // OctoMap (.bt), sim/world.h.
   std::string world;
-  sim::MissionParams mission;                // start and goal 5 m outside the square, altitude 1 m
-  sim::DisparityCameraConfig camera;         // noisy depth by default
+  sim::MissionParams mission;         // start and goal 5 m outside the square, altitude 1 m
+  sim::DisparityCameraConfig camera;  // noisy depth by default
   std::string planner = "ewok";
   double max_velocity_m_s = 2.0;
   // The straight-line reference runs at this fraction of the maximum velocity, leaving the planner room

@@ -73,8 +73,8 @@ class TrialsJournal {
   // The runs read back on resume, by run index (outcome and squared jerk; their rows stay as written).
   const std::map<std::size_t, TrialRun>& resumed() const { return resumed_; }
   // Appends a finished run, and writes dir/forests/forest_<f>.csv (its trees), forest_<f>_section.csv (their
-  // cut at flight altitude) and forest_<f>.world (a Gazebo world of generated forests) with its forest's first
-  // run, so that an unfinished campaign can be plotted. Thread-safe.
+  // cut at flight altitude) and forest_<f>.world (a Gazebo world of generated forests) with its forest's
+  // first run, so that an unfinished campaign can be plotted. Thread-safe.
   Status append(std::size_t index, const TrialRun& run);
   // Once every run is in: runs.csv in run order and dir/summary.json over the values in runs.csv. Errors
   // when runs are missing.

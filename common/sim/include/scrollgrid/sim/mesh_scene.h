@@ -29,8 +29,8 @@ struct MeshInstance {
 
 struct SceneHit {
   double t_m = 0.0;
-  int instance = -1;  // index of the instance, -1 for a box
-  bool bark = false;  // on a model's trunk
+  int instance = -1;                      // index of the instance, -1 for a box
+  bool bark = false;                      // on a model's trunk
   Eigen::Vector3d normal{0.0, 0.0, 1.0};  // unit, facing the ray
 };
 
@@ -64,9 +64,9 @@ class MeshScene {
  private:
   struct Placed {
     double cos_yaw, sin_yaw, scale;
-    Eigen::Vector3d offset;  // (x, y, 0)
-    Eigen::Vector3d toModel(const Eigen::Vector3d& w) const;      // a world point in the model's frame
-    Eigen::Vector3d dirToModel(const Eigen::Vector3d& w) const;   // a world direction (rotation only)
+    Eigen::Vector3d offset;                                      // (x, y, 0)
+    Eigen::Vector3d toModel(const Eigen::Vector3d& w) const;     // a world point in the model's frame
+    Eigen::Vector3d dirToModel(const Eigen::Vector3d& w) const;  // a world direction (rotation only)
     Eigen::Vector3d dirToWorld(const Eigen::Vector3d& m) const;
   };
   // The hit of item i (instance, in double precision testing every triangle, or box) before t_max.

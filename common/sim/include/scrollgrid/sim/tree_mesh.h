@@ -44,8 +44,7 @@ class TriangleMesh {
   const std::vector<Triangle>& triangles() const { return triangles_; }
   const Aabb& bounds() const { return bounds_; }
   // Unsigned distance from p to the surface when it is below max_m, else infinity (a pruned search).
-  double distanceM(const Eigen::Vector3d& p,
-                   double max_m = std::numeric_limits<double>::infinity()) const;
+  double distanceM(const Eigen::Vector3d& p, double max_m = std::numeric_limits<double>::infinity()) const;
   // Whether any triangle lies within r_m of p (stops at the first).
   bool within(const Eigen::Vector3d& p, double r_m) const;
   // distanceM testing every triangle (the oracle of the BVH in tests).
@@ -71,8 +70,8 @@ Result<std::vector<Triangle>> loadMeshFile(const std::string& path);
 // One of forest_gen's tree models at scale 1, with the measurements that stand for it where a simple
 // shape is needed (the forest's bounding cylinders, the trees' CSV, the texture's bark).
 struct TreeModel {
-  std::string name;   // the file's stem: "Tree1" ... "Tree6"
-  TriangleMesh mesh;  // model frame: metres, Z up, trunk foot at the origin
+  std::string name;                // the file's stem: "Tree1" ... "Tree6"
+  TriangleMesh mesh;               // model frame: metres, Z up, trunk foot at the origin
   std::vector<std::uint8_t> bark;  // per triangle: 1 on the trunk, 0 on branches
   double height_m = 0.0;           // top of the mesh
   double trunk_radius_m = 0.0;     // median distance from the axis of the vertices below 0.5 m (the foot)

@@ -59,7 +59,8 @@ std::vector<Triangle> worldTriangles(const MeshScene& scene, const Box& region);
 // world's leaves, as solids: a cell counts when its interior overlaps a box's interior) and over a
 // forest: mesh trees and OctoMap leaves through the scene, cone trees by the exact rule of
 // voxeliseConeTrees.
-std::vector<std::uint8_t> voxeliseTouched(const std::vector<Triangle>& triangles, const Box& box, double cell_m);
+std::vector<std::uint8_t> voxeliseTouched(const std::vector<Triangle>& triangles, const Box& box,
+                                          double cell_m);
 std::vector<std::uint8_t> voxeliseTouched(const MeshScene& scene, const Box& box, double cell_m);
 std::vector<std::uint8_t> voxeliseTouched(const Forest& forest, const Box& box, double cell_m);
 
@@ -81,8 +82,8 @@ struct GeneratorParams {
 
 // The first step of the generator rule alone: the cells one of whose three centre segments meets a
 // triangle (scene boxes: a segment whose open extent overlaps a box's interior), or the ground plane.
-std::vector<std::uint8_t> voxeliseSegments(const std::vector<Triangle>& triangles, const Box& box, double cell_m,
-                                           const GeneratorParams& params = {});
+std::vector<std::uint8_t> voxeliseSegments(const std::vector<Triangle>& triangles, const Box& box,
+                                           double cell_m, const GeneratorParams& params = {});
 std::vector<std::uint8_t> voxeliseSegments(const MeshScene& scene, const Box& box, double cell_m,
                                            const GeneratorParams& params = {});
 

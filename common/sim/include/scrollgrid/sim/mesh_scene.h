@@ -3,9 +3,9 @@
 // places forest_gen's models) and, for an OctoMap world, its occupied leaves as boxes; one BVH over the
 // instances' and boxes' world bounds, each model with its own BVH in its frame: exact distances, and exact
 // first hits on boxes. Rays on the trees are cast with Embree over all the instances' triangles in world
-// coordinates, single precision, built on the first ray (a camera frame of 160x120 rays in a 50 m forest:
-// 33 ms in the double-precision BVHs, 4.3 ms with Embree). Brute-force twins in double precision for the
-// tests.
+// coordinates, single precision, built on the first ray (a camera frame of 160x120 rays in a 50 m forest,
+// one ray at a time: 33.5 ms through the double-precision BVHs, 8.8 ms through Embree; docs/SIMULATOR.md).
+// Brute-force twins in double precision for the tests.
 
 #include <cstdint>
 #include <memory>

@@ -51,9 +51,7 @@ Status SimNode::enterForest(std::optional<Eigen::Vector2d> start_xy_m, double no
   // Shifted so that the mission starts at start_xy_m: the start's clearance comes with it.
   const Eigen::Vector2d shift =
       start_xy_m ? Eigen::Vector2d(*start_xy_m - mission.value().start_m.head<2>()) : Eigen::Vector2d::Zero();
-  std::vector<sim::Tree> trees = generated.value().trees();
-  for (sim::Tree& t : trees) t.position_m += shift;
-  auto forest = std::make_unique<sim::Forest>(generated.value().withTrees(std::move(trees)));
+  auto forest = std::make_unique<sim::Forest>(generated.value().shifted(shift));
   sim::Mission m = mission.value();
   m.start_m.head<2>() += shift;
   m.goal_m.head<2>() += shift;

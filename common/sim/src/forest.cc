@@ -325,6 +325,19 @@ Forest Forest::withTrees(std::vector<Tree> trees) const {
   return Forest(std::move(trees), side_m_, std::move(scene), false);
 }
 
+Forest Forest::shifted(const Eigen::Vector2d& offset_m) const {
+  if (octomap_) {
+    std::vector<Aabb> boxes = meshes_->boxes();
+    const Eigen::Vector3d d(offset_m.x(), offset_m.y(), 0.0);
+    for (Aabb& b : boxes) b.lo += d, b.hi += d;
+    auto scene = std::make_shared<const MeshScene>(nullptr, std::vector<MeshInstance>{}, std::move(boxes));
+    return Forest({}, side_m_, std::move(scene), true);
+  }
+  std::vector<Tree> trees = trees_;
+  for (Tree& t : trees) t.position_m += offset_m;
+  return withTrees(std::move(trees));
+}
+
 Forest::Forest(std::vector<Tree> trees, double side_m, std::shared_ptr<const MeshScene> meshes, bool octomap)
     : trees_(std::move(trees)), side_m_(side_m), meshes_(std::move(meshes)), octomap_(octomap) {
   for (const Tree& t : trees_) {

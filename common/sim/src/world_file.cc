@@ -64,7 +64,7 @@ int meshIndexOfUri(std::string_view uri) {
   const std::size_t slash = uri.rfind('/');
   const std::string_view file = slash == std::string_view::npos ? uri : uri.substr(slash + 1);
   if (file.size() != 9 || file.substr(0, 4) != "Tree" || file.substr(5) != ".dae") return -1;
-  if (file[4] < '1' || file[4] > '0' + kNumTreeMeshes) return -1;
+  if (file[4] < '1' || file[4] > '0' + kNumTreeModels) return -1;
   return file[4] - '1';
 }
 
@@ -330,7 +330,7 @@ Status checkTrees(const std::vector<TreePlacement>& trees) {
   for (std::size_t i = 0; i < trees.size(); ++i) {
     const TreePlacement& t = trees[i];
     const std::string at = "tree " + std::to_string(i) + ": ";
-    if (t.mesh < 0 || t.mesh >= kNumTreeMeshes)
+    if (t.mesh < 0 || t.mesh >= kNumTreeModels)
       return Status::invalid(at + "mesh " + std::to_string(t.mesh) + " is not in 0..5");
     if (!t.position_m.allFinite()) return Status::invalid(at + "position is not finite");
     if (!std::isfinite(t.yaw_rad)) return Status::invalid(at + "yaw is not finite");

@@ -219,6 +219,12 @@ TEST(OctomapForest, QueriesEqualBruteForceAndAreSignedInside) {
     ASSERT_EQ(sut.clearanceM(o), sut.meshScene()->distanceBruteForceM(o)) << "point " << i;
   }
   EXPECT_GT(hits, 60);
+  // Moved, the leaves move with it.
+  const Forest moved = sut.shifted(Eigen::Vector2d(3.0, -1.0));
+  for (int i = 0; i < 50; ++i) {
+    const Vector3d p(xy(rng), xy(rng), z(rng));
+    ASSERT_NEAR(moved.clearanceM(p + Vector3d(3.0, -1.0, 0.0)), sut.clearanceM(p), 1e-12) << "point " << i;
+  }
   // Inside a leaf the clearance is negative and a ray starts with a hit at 0.
   const Box& b = w.occupied.front();
   const Vector3d inside = 0.5 * (b.min_m + b.max_m) + Vector3d(2.5, 2.5, 0.0);

@@ -139,7 +139,7 @@ TEST(WorldFileRead, ParseOfTheTextEqualsReadOfTheFile) {
 
 TEST(WorldFileRoundTrip, RandomPlacementsAreReadBackBitExact) {
   std::mt19937_64 rng = test::seededRng(71);
-  std::uniform_int_distribution<int> mesh(0, kNumTreeMeshes - 1);
+  std::uniform_int_distribution<int> mesh(0, kNumTreeModels - 1);
   std::uniform_real_distribution<double> position(-500.0, 500.0),
       yaw(-std::numbers::pi, 3.0 * std::numbers::pi), scale(0.01, 5.0);
   std::vector<TreePlacement> trees(200);

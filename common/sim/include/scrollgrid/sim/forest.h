@@ -86,8 +86,10 @@ class Forest {
   static Result<Forest> withMeshTrees(std::vector<Tree> trees, double side_m);
   // The occupied leaves of an OctoMap, moved by offset_m (x, y), as the obstacles over [0, side]^2.
   static Forest fromOctomap(const OctomapWorld& world, const Eigen::Vector2d& offset_m, double side_m);
-  // A forest of the same kind (and models) holding these trees instead.
+  // A forest of the same kind (and models) holding these trees instead; not for an OctoMap world.
   Forest withTrees(std::vector<Tree> trees) const;
+  // The same forest moved by offset_m in x and y (trees or OctoMap leaves alike).
+  Forest shifted(const Eigen::Vector2d& offset_m) const;
 
   TreeKind kind() const { return meshes_ ? TreeKind::kMesh : TreeKind::kCone; }
   bool isOctomap() const { return octomap_; }

@@ -36,6 +36,7 @@
 #include <Eigen/Core>
 
 #include "scrollgrid/base/status.h"
+#include "scrollgrid/sim/tree_mesh.h"
 
 namespace scrollgrid::sim {
 
@@ -47,8 +48,6 @@ struct TreePlacement {
   double yaw_rad = 0.0;
   double scale = 1.0;  // uniform
 };
-
-inline constexpr int kNumTreeMeshes = 6;
 
 // Reads a forest_gen world: every link of every model whose collision geometry is one of the six tree
 // meshes, in document order. Errors name `path`.

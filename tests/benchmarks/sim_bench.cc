@@ -73,6 +73,23 @@ void BM_ForestRaycast(benchmark::State& state) {
 }
 BENCHMARK(BM_ForestRaycast)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 
+// What a flight pays once for its forest: generating a 50 m mesh forest (the models are loaded once per
+// process, before) and the first ray, which builds Embree's scene of its triangles.
+void BM_MeshForestBuild(benchmark::State& state) {
+  (void)benchForest();  // the models, loaded once
+  const Point3 d(1.0, 0.0, 0.0);
+  std::uint64_t seed = 100;
+  for (auto _ : state) {
+    ForestParams p;
+    p.seed = seed++;
+    const Forest forest = Forest::generate(p).value();
+    std::optional<RayHit> hit;
+    forest.raycastHits(Point3(0.0, 25.0, 1.0), &d, 1, 40.0, &hit);
+    benchmark::DoNotOptimize(hit);
+  }
+}
+BENCHMARK(BM_MeshForestBuild)->Unit(benchmark::kMillisecond);
+
 // The clearance query of the run monitor at points along the mission line at 1 m altitude.
 void BM_ForestClearance(benchmark::State& state) {
   const TreeKind kind = kindOf(state);

@@ -8,6 +8,7 @@ const std::vector<sim::CameraFrame>& forestFlightFrames() {
   static const std::vector<sim::CameraFrame> frames = [] {
     sim::StraightFlightParams p;
     p.forest.seed = 7;
+    p.forest.trees = sim::TreeKind::kCone;  // the scene of every recorded grid, EDT and planner benchmark
     const sim::StraightFlight flight = sim::StraightFlight::create(p).value();
     std::vector<sim::CameraFrame> out;
     for (int k = 0; k < kWarmupFrames + kTimedFrames; ++k) out.push_back(flight.frame(k));

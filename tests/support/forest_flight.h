@@ -1,6 +1,9 @@
 #pragma once
-// The benchmarks' synthetic scene: a straight flight through a seeded forest (3 m/s, 20 Hz, ideal 160x120
-// disparity up to 20 m), and a grid of the thesis's tables that has integrated its first second.
+// The benchmarks' synthetic scene: a straight flight through a seeded forest of cone trees (3 m/s, 20 Hz,
+// ideal 160x120 disparity up to 20 m), and a grid of the thesis's tables that has integrated its first
+// second. Cone trees, not the simulator's default mesh trees: the grid, EDT and planner benchmarks and
+// their targets were all measured on this scene (docs/results/), and a mesh forest, mostly open at flight
+// height, gives the camera longer rays and other numbers.
 
 #include <string>
 #include <vector>

@@ -501,10 +501,8 @@ std::optional<double> Forest::raycast(const Point3& o, const Point3& d, double m
   const std::optional<RayHit> ground = hitGround(o, d, max_range_m);
   if (ground && ground->t_m == 0.0) return 0.0;
   if (meshes_) {
-    const std::optional<RayHit> h =
-        sceneOrGround(meshes_->raycast(o, d, ground ? ground->t_m : max_range_m), ground);
-    if (!h) return std::nullopt;
-    return h->t_m;
+    const std::optional<RayHit> h = raycastHit(o, d, max_range_m);
+    return h ? std::optional<double>(h->t_m) : std::nullopt;
   }
   PartHit best = PartHit::start(ground, max_range_m);
   nearestTreePart(o, d, best);
@@ -549,36 +547,8 @@ void Forest::raycastHits(const Point3& origin, const Point3* dirs, std::size_t n
 }
 
 std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> Forest::sectionAt(double z_m) const {
-  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> out;
-  if (!meshes_) return out;
-  for (const Aabb& b : meshes_->boxes()) {
-    if (z_m < b.lo.z() || z_m >= b.hi.z()) continue;
-    const Eigen::Vector2d c[4] = {
-        {b.lo.x(), b.lo.y()}, {b.hi.x(), b.lo.y()}, {b.hi.x(), b.hi.y()}, {b.lo.x(), b.hi.y()}};
-    for (int k = 0; k < 4; ++k) out.emplace_back(c[k], c[(k + 1) % 4]);
-  }
-  for (const MeshInstance& in : meshes_->instances()) {
-    const double zl = z_m / in.scale;  // the plane in the model's frame
-    const double c = std::cos(in.yaw_rad), s = std::sin(in.yaw_rad);
-    auto toWorld = [&](const Eigen::Vector3d& m) {
-      return Eigen::Vector2d(in.scale * (c * m.x() - s * m.y()) + in.position_m.x(),
-                             in.scale * (s * m.x() + c * m.y()) + in.position_m.y());
-    };
-    for (const Triangle& t : meshes_->models().model(in.model).mesh.triangles()) {
-      const Eigen::Vector3d* v[3] = {&t.a, &t.b, &t.c};
-      // The points where the triangle's edges cross the plane.
-      Eigen::Vector2d cut[2];
-      int n = 0;
-      for (int k = 0; k < 3 && n < 2; ++k) {
-        const Eigen::Vector3d &p = *v[k], &q = *v[(k + 1) % 3];
-        if ((p.z() < zl) == (q.z() < zl)) continue;
-        const double f = (zl - p.z()) / (q.z() - p.z());
-        cut[n++] = toWorld(p + f * (q - p));
-      }
-      if (n == 2) out.emplace_back(cut[0], cut[1]);
-    }
-  }
-  return out;
+  if (!meshes_) return {};
+  return meshes_->sectionAt(z_m);
 }
 
 void Forest::nearestTreePart(const Point3& o, const Point3& d, PartHit& result) const {

@@ -126,8 +126,7 @@ RTCDevice embreeDevice() {
 
 }  // namespace
 
-// Embree's scenes: one per tree model (its triangles in the model's frame), and the forest's scene of
-// instances of them, instance i with geometry ID i.
+// Embree's scene: every instance's triangles in world coordinates, one geometry, in instance order.
 struct MeshScene::RayScene {
   RTCScene scene = nullptr;
   std::vector<unsigned> first_triangle;  // instance i holds triangles [first[i], first[i + 1])
@@ -159,9 +158,8 @@ const MeshScene::RayScene& MeshScene::rayScene() const {
     rs->first_triangle.push_back(static_cast<unsigned>(total));
     if (total > 0) {
       // Every instance's triangles in world coordinates, one geometry: a flat BVH is tighter around the
-      // trunks than instances of the models' BVHs. Camera frame of 160x120 rays in a 50 m forest: 5.1 ms
-      // with instances, 3.3 ms flat with Embree's default build (0.8 s to build), 4.3 ms flat with its
-      // fast build (Morton codes, tens of ms), which we keep: a flight builds a forest for 600-1500 frames.
+      // trunks than instances of the models' BVHs would be. Embree's fast (Morton) build, as a flight
+      // builds its forest once for 600-1500 frames: BM_MeshForestBuild (forest and scene) 227 ms.
       RTCGeometry g = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);
       auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
                                                             3 * sizeof(float), 3 * total));
@@ -298,6 +296,34 @@ std::optional<SceneHit> MeshScene::raycastBruteForce(const Eigen::Vector3d& o, c
     if (h && (!best || h->t_m < best->t_m)) best = h;
   }
   return best;
+}
+
+std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> MeshScene::sectionAt(double z_m) const {
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> out;
+  for (const Aabb& b : boxes_) {
+    if (z_m < b.lo.z() || z_m >= b.hi.z()) continue;
+    const Eigen::Vector2d c[4] = {
+        {b.lo.x(), b.lo.y()}, {b.hi.x(), b.lo.y()}, {b.hi.x(), b.hi.y()}, {b.lo.x(), b.hi.y()}};
+    for (int k = 0; k < 4; ++k) out.emplace_back(c[k], c[(k + 1) % 4]);
+  }
+  for (std::size_t i = 0; i < instances_.size(); ++i) {
+    const Placed& pl = placed_[i];
+    const double zl = z_m / pl.scale;  // the plane in the model's frame
+    for (const Triangle& t : models_->model(instances_[i].model).mesh.triangles()) {
+      const Eigen::Vector3d* v[3] = {&t.a, &t.b, &t.c};
+      // The points where the triangle's edges cross the plane.
+      Eigen::Vector2d cut[2];
+      int n = 0;
+      for (int k = 0; k < 3 && n < 2; ++k) {
+        const Eigen::Vector3d &p = *v[k], &q = *v[(k + 1) % 3];
+        if ((p.z() < zl) == (q.z() < zl)) continue;
+        const double f = (zl - p.z()) / (q.z() - p.z());
+        cut[n++] = (pl.dirToWorld(pl.scale * (p + f * (q - p))) + pl.offset).head<2>();
+      }
+      if (n == 2) out.emplace_back(cut[0], cut[1]);
+    }
+  }
+  return out;
 }
 
 double MeshScene::itemDistanceM(std::uint32_t i, const Eigen::Vector3d& p, double max_m,

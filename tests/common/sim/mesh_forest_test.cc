@@ -1,6 +1,7 @@
 // Mesh forests and OctoMap worlds: the scene's BVH queries against brute force, the forest's queries on
 // top of them, and the generator placing forest_gen's models.
 
+#include <algorithm>
 #include <cmath>
 #include <iomanip>
 #include <random>
@@ -119,6 +120,34 @@ TEST(MeshForest, ClearanceEqualsBruteForce) {
     ASSERT_EQ(sut.nearestTree(p), nearest_bf) << "point " << i;
     for (double r : {0.1, 0.35, 1.0}) ASSERT_EQ(sut.within(p, r), ref < r) << "point " << i << " r " << r;
   }
+}
+
+TEST(MeshForest, SectionLiesOnTheTreesAtItsHeight) {
+  const Forest sut = smallMeshForest();
+  for (double z : {0.5, 1.0, 2.5}) {
+    const auto section = sut.sectionAt(z);
+    ASSERT_GT(section.size(), 50u) << "z " << z;
+    for (const auto& [a, b] : section) {
+      for (const Eigen::Vector2d& e : {a, b, Eigen::Vector2d(0.5 * (a + b))})
+        ASSERT_LT(sut.clearanceM(Vector3d(e.x(), e.y(), z)), 1e-6) << "z " << z;
+    }
+    // Every trunk is cut at 0.5 m.
+    if (z == 0.5) {
+      for (const Tree& t : sut.trees()) {
+        const bool cut = std::any_of(section.begin(), section.end(), [&](const auto& s) {
+          return (s.first - t.position_m).norm() < 2.0 * t.trunk_radius_m;
+        });
+        EXPECT_TRUE(cut) << "tree at " << t.position_m.transpose();
+      }
+    }
+  }
+  Forest cone = Forest::generate([] {
+                  ForestParams p;
+                  p.trees = TreeKind::kCone;
+                  return p;
+                }())
+                    .value();
+  EXPECT_TRUE(cone.sectionAt(1.0).empty());
 }
 
 TEST(MeshForest, WithTreesKeepsTheKindAndTheModels) {

@@ -3,14 +3,14 @@
 // places forest_gen's models) and, for an OctoMap world, its occupied leaves as boxes; one BVH over the
 // instances' and boxes' world bounds, each model with its own BVH in its frame: exact distances, and exact
 // first hits on boxes. Rays on the trees are cast with Embree over all the instances' triangles in world
-// coordinates, single precision, built on the first ray (a camera frame of 160x120 rays in a 50 m forest,
-// one ray at a time: 33.5 ms through the double-precision BVHs, 8.8 ms through Embree; docs/SIMULATOR.md).
+// coordinates, single precision, built on the first ray (docs/SIMULATOR.md says why and what it costs).
 // Brute-force twins in double precision for the tests.
 
 #include <cstdint>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -52,6 +52,9 @@ class MeshScene {
   // same hits, cast in packets of 16.
   void raycastMany(const Eigen::Vector3d& o, const Eigen::Vector3d* dirs, const double* t_max, std::size_t n,
                    std::optional<SceneHit>* out) const;
+  // The scene's cut by the plane z = z_m as segments in that plane: of every triangle the plane crosses
+  // and the faces of every box it passes through (Forest::sectionAt).
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> sectionAt(double z_m) const;
   // Distance from p to the nearest surface: triangles unsigned, boxes signed (negative inside); max_m when
   // nothing is nearer. *nearest (if given) gets the instance (-1 for a box or nothing).
   double distanceM(const Eigen::Vector3d& p, double max_m = std::numeric_limits<double>::infinity(),

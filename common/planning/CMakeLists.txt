@@ -10,5 +10,5 @@ endif()
 scrollgrid_module(planning
   SOURCES src/bspline.cc src/distance_field.cc src/reference.cc src/window_cost.cc src/optimizer.cc
           src/metrics.cc src/window_fit.cc src/planner.cc src/ewok_planner.cc src/corridor_search.cc
-          src/guided_planner.cc src/committed_trajectory.cc
+          src/guided_planner.cc src/committed_trajectory.cc src/planner_factory.cc
   DEPS scrollgrid::base Eigen3::Eigen ${SCROLLGRID_NLOPT_TARGET})

@@ -1,5 +1,5 @@
 // scrollgrid_planner: EDT updates, odometry and the goal in, trajectories out at the replanning rate
-// (planner_node.h). Any planner of flight::makePlanner; a user's own process can replace this one on the
+// (planner_node.h). Any planner of planning::makePlanner; a user's own process can replace this one on the
 // same topics (docs/MESSAGES.md).
 
 #include <algorithm>

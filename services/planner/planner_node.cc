@@ -1,6 +1,6 @@
 #include "planner_node.h"
 
-#include "scrollgrid/flight/flight.h"
+#include "scrollgrid/planning/planner_factory.h"
 #include "scrollgrid/messages/codec.h"
 #include "scrollgrid/occupancy/grid_specs.h"
 
@@ -16,7 +16,7 @@ Status PlannerNodeConfig::validate() const {
 Result<PlannerNode> PlannerNode::create(const PlannerNodeConfig& config) {
   if (Status s = config.validate(); !s) return s;
   Result<std::unique_ptr<planning::Planner>> p =
-      flight::makePlanner(config.planner, config.max_velocity_m_s, config.deterministic);
+      planning::makePlanner(config.planner, config.max_velocity_m_s, config.deterministic);
   if (!p) return p.status();
   edt::EdtOptions opt;
   opt.incremental = false;

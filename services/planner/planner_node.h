@@ -18,7 +18,7 @@
 namespace scrollgrid::services {
 
 struct PlannerNodeConfig {
-  std::string planner = "ewok";  // flight::makePlanner
+  std::string planner = "ewok";  // planning::makePlanner
   std::string map = "multires64x32L3@0.15";
   double max_velocity_m_s = 2.0;
   bool deterministic = false;  // the guided planner's wall-clock budget binds in a live pipeline

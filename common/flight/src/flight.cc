@@ -11,8 +11,7 @@
 #include "scrollgrid/occupancy/grid_specs.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"
 #include "scrollgrid/planning/committed_trajectory.h"
-#include "scrollgrid/planning/ewok_planner.h"
-#include "scrollgrid/planning/guided_planner.h"
+#include "scrollgrid/planning/planner_factory.h"
 #include "scrollgrid/planning/reference.h"
 #include "scrollgrid/sim/camera.h"
 #include "scrollgrid/sim/vehicle.h"
@@ -75,30 +74,6 @@ Result<sim::Forest> makeForest(const FlightConfig& config) {
   return sim::Forest::generate(config.forest);
 }
 
-Result<std::unique_ptr<planning::Planner>> makePlanner(const std::string& name, double max_velocity_m_s,
-                                                       bool deterministic) {
-  if (!(max_velocity_m_s > 0.0) || !std::isfinite(max_velocity_m_s)) {
-    return Status::invalid("planner: the maximum velocity must be positive and finite");
-  }
-  if (name == "ewok") {
-    planning::PlannerOptions o = planning::PlannerOptions::ewok();
-    o.cost.max_velocity_m_s = max_velocity_m_s;
-    Result<planning::EwokPlanner> p = planning::EwokPlanner::create(o);
-    if (!p) return p.status();
-    return std::unique_ptr<planning::Planner>(std::make_unique<planning::EwokPlanner>(std::move(p).value()));
-  }
-  if (name == "guided") {
-    planning::GuidedOptions o;
-    o.planner.cost.max_velocity_m_s = max_velocity_m_s;
-    if (deterministic) o.time_budget_s = 1e3;  // never binds: the evaluation caps decide
-    Result<planning::GuidedPlanner> p = planning::GuidedPlanner::create(o);
-    if (!p) return p.status();
-    return std::unique_ptr<planning::Planner>(
-        std::make_unique<planning::GuidedPlanner>(std::move(p).value()));
-  }
-  return Status::invalid("unknown planner '" + name + "' (ewok, guided)");
-}
-
 Status FlightConfig::validate() const {
   if (Result<occupancy::GridSpec> spec = occupancy::parseGridSpec(map); !spec) return spec.status();
   if (Status s = mission.validate(); !s) return s;
@@ -146,7 +121,7 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
   EdtField field(edt);
 
   Result<std::unique_ptr<planning::Planner>> planner =
-      makePlanner(config.planner, config.max_velocity_m_s, config.deterministic);
+      planning::makePlanner(config.planner, config.max_velocity_m_s, config.deterministic);
   if (!planner) return planner.status();
 
   const sim::Mission& m = mission.value();

@@ -114,6 +114,14 @@ std::vector<double> RecedingHorizonPlanner::currentFree() const {
   return x;
 }
 
+Status RecedingHorizonPlanner::setMaxVelocity(double max_velocity_m_s) {
+  if (!(max_velocity_m_s > 0.0) || !std::isfinite(max_velocity_m_s))
+    return Status::invalid("planner: the maximum velocity must be positive and finite");
+  options_.cost.max_velocity_m_s = max_velocity_m_s;
+  cost_.setMaxVelocity(max_velocity_m_s);
+  return Status::ok();
+}
+
 Status RecedingHorizonPlanner::setLimitTolerance(double tolerance) {
   PlannerOptions o = options_;
   o.limit_tolerance = tolerance;
@@ -285,6 +293,8 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
   // 4. Commit the first free point, unless the tick is more than dt/2 early.
   if (state.time_s >= window_.startTimeS() - 0.5 * dt) commitFirstFree(&out.committed_m);
   out.window = window_;
+  out.flown = UniformBspline(window_.order(), window_.dtS(), window_.startTimeS(),
+                             {window_.controlPoints().begin(), window_.controlPoints().begin() + options_.num_fixed});
   out.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return out;
 }

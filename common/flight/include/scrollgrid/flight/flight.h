@@ -31,12 +31,6 @@ enum class EdtMode : std::uint8_t {
   kBatch,        // full recompute; one level: the baseline's dense Felzenszwalb-Huttenlocher passes
 };
 
-// "ewok" (the faithful planner) or "guided" (search-initialised, the better one). max_velocity_m_s sets
-// the soft velocity limit. deterministic: no wall-clock budget binds, so outcomes do not depend on the
-// machine's load (the guided planner's per-tick budget is lifted; its evaluation caps stay).
-Result<std::unique_ptr<planning::Planner>> makePlanner(const std::string& name, double max_velocity_m_s,
-                                                       bool deterministic);
-
 struct FlightConfig {
   std::string map = "multires64x32L3@0.15";  // occupancy::parseGridSpec
   sim::ForestParams forest;                  // 50 m x 50 m, 0.1 trees/m^2, mesh trees
@@ -55,7 +49,7 @@ struct FlightConfig {
   // Commit each plan only after its measured compute time (EDT update + optimisation) has passed in
   // simulated time, as a vehicle with this computer would; off: plans take effect at once.
   bool delay_plans = false;
-  bool deterministic = true;  // see makePlanner
+  bool deterministic = true;  // see planning::makePlanner
   EdtMode edt_mode = EdtMode::kAuto;
   double truncation_m = 1.0;
   sim::RunMonitorParams monitor;  // its v_max_m_s is set from max_velocity_m_s

@@ -92,6 +92,11 @@ struct TickReport {
   // Control points newly fixed by this tick, in order: what the controller appends to its spline. When
   // reset is set they start with the fixed points of the re-initialised window (the controller restarts).
   std::vector<Vector3> committed_m;
+  // What the controller flies from now on: the window's fixed points, followed (for a planner with a safe
+  // stop) by the stop it has committed to, which ends at rest. Its start time places its control points on
+  // the controller's spline, whose points from there on it replaces (CommittedTrajectory), so that a
+  // lost update is harmless as long as a later one overlaps what was flown.
+  UniformBspline flown;
   UniformBspline window;  // the window after the tick: fixed points, then the plan
   FallbackReason fallback = FallbackReason::kNone;
   bool reset = false;               // the window was (re-)initialised from the state
@@ -122,6 +127,8 @@ class Planner {
   virtual const UniformBspline& window() const = 0;
   virtual std::string_view name() const = 0;
   virtual std::unique_ptr<Planner> clone() const = 0;
+  // The soft velocity limit (an operator's goal may lower it); error unless positive and finite.
+  virtual Status setMaxVelocity(double max_velocity_m_s) = 0;
 };
 
 // Steps 1-4 of the file comment; subclasses provide the optimisation of the free points.
@@ -137,6 +144,7 @@ class RecedingHorizonPlanner : public Planner {
   Status setOptimizerOptions(const OptimizerOptions& optimizer);
   void setBrakeOnCollision(bool brake) { options_.brake_on_collision = brake; }
   Status setLimitTolerance(double tolerance);  // PlannerOptions::limit_tolerance
+  Status setMaxVelocity(double max_velocity_m_s) final;
 
  protected:
   struct SolveInput {

@@ -79,6 +79,7 @@ class WindowCost {
   void setEndpointTarget(const ReferenceSample& target) { target_ = target; }
   const ReferenceSample& endpointTarget() const { return target_; }
   void setField(const DistanceField* field) { field_ = field; }  // null: no collision term
+  void setMaxVelocity(double max_velocity_m_s) { params_.max_velocity_m_s = max_velocity_m_s; }
 
   // Each weighted term at free points x (numVariables()); when grad is not null, its gradient is ADDED.
   double smoothness(const double* x, double* grad) const;

@@ -86,11 +86,10 @@ int main(int argc, char** argv) {
     health.latency_ms["edt_update"].add(ms);
     ++edt_runs;
     const auto& distances = u->distances_m();  // valid until publishBulk clears it
-    (void)b.publishBulk(
-        updates, &*u,
-        {reinterpret_cast<const std::uint8_t*>(distances.data()), distances.size() * sizeof(float)},
-        node.value().edt().geometry().totalCells() * sizeof(float),
-        [](msg::EdtUpdate& m) { m.clear_distances_m(); });
+    b.publishBulk(updates, &*u,
+                  {reinterpret_cast<const std::uint8_t*>(distances.data()), distances.size() * sizeof(float)},
+                  node.value().edt().geometry().totalCells() * sizeof(float),
+                  [](msg::EdtUpdate& m) { m.clear_distances_m(); });
   };
   // Runs when deltas arrive, at most rate_hz times a second (deltas in between are coalesced).
   const auto step = [&] {
@@ -126,7 +125,7 @@ int main(int argc, char** argv) {
       r.set_last_delta_seq(node.value().lastDeltaSeq());
       const EdtNodeStats& st = node.value().stats();
       r.set_reason(st.restarts > 0 ? "mapper restarted" : st.gaps > 0 ? "delta gap" : "start");
-      (void)b.publish(requests, r);
+      b.publish(requests, r);
     }
     runUpdate();
     // A scroll sent ahead of its image's observations was run while the mapper integrates the image:

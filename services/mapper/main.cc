@@ -83,9 +83,8 @@ int main(int argc, char** argv) {
         }
       }
       const auto t0 = std::chrono::steady_clock::now();
-      Result<MapperOutput> out =
-          node.value().onDisparity(d, d.has_bulk() ? &bulk : nullptr,
-                                   [&](const msg::MapDelta& ahead) { (void)b.publish(deltas, ahead); });
+      Result<MapperOutput> out = node.value().onDisparity(
+          d, d.has_bulk() ? &bulk : nullptr, [&](const msg::MapDelta& ahead) { b.publish(deltas, ahead); });
       const double ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       health.latency_ms["map_update"].add(ms);
@@ -99,7 +98,7 @@ int main(int argc, char** argv) {
         spdlog::warn("dropped a disparity image: {}", out.status().message());
         continue;
       }
-      (void)b.publish(deltas, out.value().delta);
+      b.publish(deltas, out.value().delta);
       if (out.value().keyframe_due) {
         msg::MapKeyframe k = node.value().keyframe(d.header().stamp_ns());
         if (!state_file.empty()) {  // atomically: a kill mid-write leaves the previous file
@@ -108,9 +107,8 @@ int main(int argc, char** argv) {
           if (k.SerializeToOstream(&f) && f.flush()) std::filesystem::rename(tmp, state_file);
         }
         const std::string& cells = k.cells();  // valid until publishBulk clears it, after the copy
-        (void)b.publishBulk(keyframes, &k,
-                            {reinterpret_cast<const std::uint8_t*>(cells.data()), cells.size()}, cells.size(),
-                            [](msg::MapKeyframe& m) { m.clear_cells(); });
+        b.publishBulk(keyframes, &k, {reinterpret_cast<const std::uint8_t*>(cells.data()), cells.size()},
+                      cells.size(), [](msg::MapKeyframe& m) { m.clear_cells(); });
       }
     }
     const auto now = std::chrono::steady_clock::now();

@@ -95,7 +95,7 @@ int main(int argc, char** argv) {
       messages::fillHeader(r.mutable_header(), transport::nowNs(), ++request_seq, "world", "planner");
       r.set_last_delta_seq(node.value().edtSeq());
       r.set_reason(node.value().behind() ? "missed an update" : "start");
-      (void)b.publish(field_requests, r);
+      b.publish(field_requests, r);
     }
     if (now - last_tick >= period || (on_field && new_field)) {
       last_tick = now;
@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
                         messages::toS(t->header().stamp_ns()));
         }
         ++ticks;
-        (void)b.publish(trajectories, *t);
+        b.publish(trajectories, *t);
         if (t->fallback() != "none") spdlog::info("tick {}: braking ({})", ticks, t->fallback());
       }
     }

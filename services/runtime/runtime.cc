@@ -192,13 +192,47 @@ void Bus::pollFaultControl(Health* health) {
   }
 }
 
-Status Bus::publish(transport::Writer& writer, const google::protobuf::Message& message) {
+void Bus::publish(transport::Writer& writer, const google::protobuf::Message& message) {
   std::string bytes;
-  if (!message.SerializeToString(&bytes)) return Status::invalid("cannot serialize " + message.GetTypeName());
+  if (!message.SerializeToString(&bytes)) {
+    notePublishFailure(writer.topic(), Status::invalid("cannot serialize " + message.GetTypeName()));
+    return;
+  }
   Result<std::uint64_t> seq =
       writer.write({reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()});
-  if (!seq) return seq.status();
-  return Status::ok();
+  if (!seq) notePublishFailure(writer.topic(), seq.status());
+}
+
+void Bus::notePublishFailure(const std::string& topic, const Status& error) {
+  PublishFailures& f = publish_failures_[topicName(topic)];
+  ++f.total;
+  ++f.unlogged;
+  f.last_error = error.message();
+  last_publish_error_ = "publish on " + topic + ": " + error.message();
+  if (f.total == 1) {
+    spdlog::warn("publish on {} failed: {}", topic, error.message());
+    f.unlogged = 0;
+    f.last_logged = std::chrono::steady_clock::now();
+  } else {
+    logPublishFailures();
+  }
+}
+
+void Bus::logPublishFailures() {
+  const auto now = std::chrono::steady_clock::now();
+  for (auto& [topic, f] : publish_failures_) {
+    if (f.unlogged == 0 || now - f.last_logged < std::chrono::seconds(1)) continue;
+    spdlog::warn("{} more publish(es) on {} failed ({} in all), the last: {}", f.unlogged, topic, f.total,
+                 f.last_error);
+    f.unlogged = 0;
+    f.last_logged = now;
+  }
+}
+
+std::uint64_t Bus::publishFailures() const {
+  std::uint64_t n = 0;
+  for (const auto& [topic, f] : publish_failures_) n += f.total;
+  return n;
 }
 
 Result<bool> Bus::putBulk(const std::string& topic, std::span<const std::uint8_t> bytes,
@@ -261,6 +295,9 @@ void Bus::publishHealth(Health& health, double uptime_s) {
     stats["backlog_" + topic] = static_cast<double>(most);
     most = 0;
   }
+  logPublishFailures();
+  for (const auto& [topic, f] : publish_failures_)
+    stats["publish_failed_" + topic] = static_cast<double>(f.total);
   const ResidentMiB rss = residentMiB();
   stats["rss_mb"] = rss.total;
   stats["rss_anon_mb"] = rss.anonymous;
@@ -271,8 +308,8 @@ void Bus::publishHealth(Health& health, double uptime_s) {
     entry->set_key(key);
     entry->set_value(value);
   }
-  h.set_last_error(health.last_error);
-  if (health_writer_) (void)publish(*health_writer_, h);
+  h.set_last_error(health.last_error.empty() ? last_publish_error_ : health.last_error);
+  if (health_writer_) publish(*health_writer_, h);  // a failure shows in the next health message
 }
 
 ResidentMiB residentMiB() {

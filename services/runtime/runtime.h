@@ -120,14 +120,16 @@ class Bus {
   bool sharedMemory() const { return shared_memory_; }
   int domain() const { return domain_; }
 
-  // Publishes a serialized message.
-  Status publish(transport::Writer& writer, const google::protobuf::Message& message);
+  // Publishes a serialized message. A failure is the bus's to report: it is counted per topic (health
+  // stat publish_failed_<topic>, and the health message's last error) and logged, the first one at once,
+  // then at most one line per topic and second with the number since the last line.
+  void publish(transport::Writer& writer, const google::protobuf::Message& message);
   // Publishes *message with its bulk array `bytes`: through the writer's topic's ring when shared memory
   // is on (the message gets the BulkRef and clear_inline(*message) drops its inline copy), inline when it
-  // is off or the ring fails (logged).
+  // is off or the ring fails (logged). Failures are counted and logged as by publish.
   template <class M, class ClearInline>
-  Status publishBulk(transport::Writer& writer, M* message, std::span<const std::uint8_t> bytes,
-                     std::uint64_t slot_bytes, ClearInline&& clear_inline) {
+  void publishBulk(transport::Writer& writer, M* message, std::span<const std::uint8_t> bytes,
+                   std::uint64_t slot_bytes, ClearInline&& clear_inline) {
     msg::BulkRef ref;
     Result<bool> moved = putBulk(writer.topic(), bytes, slot_bytes, &ref);
     if (!moved) spdlog::warn("{} sent inline: {}", writer.topic(), moved.status().message());
@@ -135,10 +137,12 @@ class Bus {
       *message->mutable_bulk() = ref;
       clear_inline(*message);
     }
-    return publish(writer, *message);
+    publish(writer, *message);
   }
   // Reads a BulkRef's payload.
   Status getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out);
+  // Publishes that failed, on all topics, since the bus was made.
+  std::uint64_t publishFailures() const;
 
   // Publishes health and applies fault control (pollFaultControl). It first returns the heap's free
   // pages to the system (trimHeap; health comes once a second), so that freed memory does not stay
@@ -158,6 +162,17 @@ class Bus {
         domain_(domain),
         faults_(std::move(faults)) {}
   void applyFaults();
+  // Counts a failed publish on topic and logs it, at most once per second and topic.
+  void notePublishFailure(const std::string& topic, const Status& error);
+  // Logs the failures not logged yet of topics whose last line is a second old or more.
+  void logPublishFailures();
+
+  struct PublishFailures {
+    std::uint64_t total = 0;
+    std::uint64_t unlogged = 0;  // since the last line in the log
+    std::string last_error;
+    std::chrono::steady_clock::time_point last_logged{};
+  };
 
   std::string process_;
   transport::Participant participant_;
@@ -172,6 +187,8 @@ class Bus {
   std::vector<std::pair<std::string, std::weak_ptr<transport::FaultInjector>>> injectors_;
   std::optional<transport::Reader> fault_control_;
   std::uint64_t fault_control_seq_ = 0;
+  std::map<std::string, PublishFailures> publish_failures_;  // by topic name (topicName)
+  std::string last_publish_error_;
 };
 
 // The fault specs a process starts with: the YAML file's top-level "faults" map, then its own section's

@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
   auto goal = transport::Writer::create(b.participant(), topics::kGoal, transport::Qos::kLatched).value();
   auto trajectories = b.reader(topics::kTrajectory, transport::Qos::kReliable);
   installSignalHandlers();
-  (void)b.publish(goal, node.value().goal(1));
+  b.publish(goal, node.value().goal(1));
   std::uint64_t goal_seq = node.value().goalSeq();
   spdlog::info("sim up: {} trees, mission {:.1f} m, {} forest(s), camera {} at {} Hz, domain {}",
                node.value().forest().trees().size(), node.value().mission().distanceM(), config.forests,
@@ -207,25 +207,24 @@ int main(int argc, char** argv) {
       flight::writeTreesCsv(trees_csv, node.value().forest(), /*header=*/false);
       flight::writeSectionCsv(section_csv, node.value().forest(), node.value().mission().start_m.z(),
                               /*header=*/false);
-      (void)b.publish(goal, node.value().goal(messages::toNs(t)));
+      b.publish(goal, node.value().goal(messages::toNs(t)));
     }
-    (void)b.publish(odometry, node.value().odometry());
+    b.publish(odometry, node.value().odometry());
     if (node.value().publishesPairs()) {
       msg::StereoPair p = node.value().renderStereoPair();
       sent.emplace_back(p.header().stamp_ns(), transport::nowNs());
       const std::string both = p.left_u8() + p.right_u8();
-      (void)b.publishBulk(images, &p, {reinterpret_cast<const std::uint8_t*>(both.data()), both.size()},
-                          both.size(), [](msg::StereoPair& m) {
-                            m.clear_left_u8();
-                            m.clear_right_u8();
-                          });
+      b.publishBulk(images, &p, {reinterpret_cast<const std::uint8_t*>(both.data()), both.size()},
+                    both.size(), [](msg::StereoPair& m) {
+                      m.clear_left_u8();
+                      m.clear_right_u8();
+                    });
     } else {
       msg::Disparity d = node.value().renderDisparity();
       sent.emplace_back(d.header().stamp_ns(), transport::nowNs());
       const auto& px = d.disparity_px();
-      (void)b.publishBulk(images, &d,
-                          {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
-                          px.size() * sizeof(float), [](msg::Disparity& m) { m.clear_disparity_px(); });
+      b.publishBulk(images, &d, {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
+                    px.size() * sizeof(float), [](msg::Disparity& m) { m.clear_disparity_px(); });
     }
     if (sent.size() > 400) sent.pop_front();
     const auto now = std::chrono::steady_clock::now();

@@ -63,9 +63,9 @@ int main(int argc, char** argv) {
             std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
         msg::Disparity& out = d.value();
         const auto& px = out.disparity_px();
-        (void)b.publishBulk(disparity, &out,
-                            {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
-                            px.size() * sizeof(float), [](msg::Disparity& m) { m.clear_disparity_px(); });
+        b.publishBulk(disparity, &out,
+                      {reinterpret_cast<const std::uint8_t*>(px.data()), px.size() * sizeof(float)},
+                      px.size() * sizeof(float), [](msg::Disparity& m) { m.clear_disparity_px(); });
       }
     }
     const auto now = std::chrono::steady_clock::now();

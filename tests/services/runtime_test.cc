@@ -154,5 +154,25 @@ TEST(Runtime, FaultControlChangesTheFaultsOfARunningProcess) {
   EXPECT_EQ(reader.faultCounters()->dropped, 20u);
 }
 
+// A publish that fails is counted by the bus (and logged), not lost without a trace.
+TEST(Runtime, FailedPublishesAreCounted) {
+  unsetenv("SCROLLGRID_FAULTS");
+  CommonOptions o;
+  o.domain = testDomain();
+  std::unique_ptr<Bus> bus = Bus::create("planner", o).value();
+  transport::Writer writer =
+      transport::Writer::create(bus->participant(), "scrollgrid/test_publish", transport::Qos::kReliable)
+          .value();
+  msg::Goal goal;
+  messages::fillHeader(goal.mutable_header(), 1, 1, "world", "test");
+  bus->publish(writer, goal);
+  EXPECT_EQ(bus->publishFailures(), 0u);
+  transport::Writer kept = std::move(writer);  // `writer` no longer has a DDS writer: publishing on it fails
+  for (int i = 0; i < 3; ++i) bus->publish(writer, goal);
+  EXPECT_EQ(bus->publishFailures(), 3u);
+  bus->publish(kept, goal);
+  EXPECT_EQ(bus->publishFailures(), 3u);
+}
+
 }  // namespace
 }  // namespace scrollgrid::services

@@ -1,10 +1,23 @@
 # services/: the processes of the pipeline. Each folder holds a node class (the logic, on messages, no
-# transport) and main.cc (configuration, transport, loop). Node libraries are also linked by the tests.
-add_library(scrollgrid_service_nodes STATIC
-  mapper/mapper_node.cc edt/edt_node.cc planner/planner_node.cc sim/sim_node.cc stereo/stereo_node.cc
-  chain/node_chain.cc)
+# transport) and main.cc (configuration, transport, loop). Each node is its own library, with only what its
+# process needs (the planner's: planning, the EDT and the messages; neither the simulator nor the flight
+# harness, nor OpenCV); the tests link them all (scrollgrid_service_nodes).
+function(scrollgrid_service_node name source)
+  add_library(scrollgrid_${name}_node STATIC ${source})
+  target_include_directories(scrollgrid_${name}_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+  target_link_libraries(scrollgrid_${name}_node PUBLIC ${ARGN} PRIVATE scrollgrid_options)
+endfunction()
+scrollgrid_service_node(planner planner/planner_node.cc scrollgrid::planning scrollgrid::edt_field scrollgrid::messages)
+scrollgrid_service_node(edt edt/edt_node.cc scrollgrid::edt scrollgrid::messages)
+scrollgrid_service_node(mapper mapper/mapper_node.cc scrollgrid::occupancy scrollgrid::messages)
+scrollgrid_service_node(stereo stereo/stereo_node.cc scrollgrid::sim scrollgrid::messages)
+scrollgrid_service_node(sim sim/sim_node.cc scrollgrid::flight scrollgrid::sim scrollgrid::messages)
+# All nodes, and the chain that runs them in one process without transport (chain/node_chain.h).
+add_library(scrollgrid_service_nodes STATIC chain/node_chain.cc)
 target_include_directories(scrollgrid_service_nodes PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(scrollgrid_service_nodes PUBLIC scrollgrid::messages scrollgrid::flight scrollgrid::transport
+target_link_libraries(scrollgrid_service_nodes
+                      PUBLIC scrollgrid_planner_node scrollgrid_edt_node scrollgrid_mapper_node scrollgrid_stereo_node
+                             scrollgrid_sim_node scrollgrid::transport
                       PRIVATE scrollgrid_options)
 
 # Shared by the mains: configuration, logging, signals, the bus (DDS + shared memory), health.
@@ -21,6 +34,6 @@ foreach(service sim stereo mapper edt planner)
   add_executable(service_${service} ${service}/main.cc)
   set_target_properties(service_${service} PROPERTIES OUTPUT_NAME scrollgrid-${service})
   target_include_directories(service_${service} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/${service})
-  target_link_libraries(service_${service} PRIVATE scrollgrid_service_nodes scrollgrid_service_runtime
+  target_link_libraries(service_${service} PRIVATE scrollgrid_${service}_node scrollgrid_service_runtime
                         scrollgrid_options)
 endforeach()

@@ -1,5 +1,5 @@
-# common/flight: the core composed for one process: the EDT seen by the planner (edt_field.h), a flight
-# through a simulated forest in simulated time (flight.h) and campaigns of flights (trials.h).
+# common/flight: the core composed for one process: a flight through a simulated forest in simulated time
+# (flight.h) and campaigns of flights (trials.h).
 scrollgrid_module(flight
   SOURCES src/flight.cc src/trials.cc
-  DEPS scrollgrid::edt scrollgrid::sim scrollgrid::planning)
+  DEPS scrollgrid::edt_field scrollgrid::sim scrollgrid::planning)

@@ -2,4 +2,4 @@
 # everything received. Used by the services; the core does not depend on it.
 scrollgrid_module(messages
   SOURCES src/codec.cc
-  DEPS scrollgrid::proto scrollgrid::edt scrollgrid::sim)
+  DEPS scrollgrid::proto scrollgrid::edt)

@@ -61,7 +61,7 @@ Status PlannerNode::onEdtUpdate(const msg::EdtUpdate& message, const std::vector
 }
 
 Status PlannerNode::onOdometry(const msg::Odometry& message) {
-  Result<sim::Odometry> o = messages::fromProto(message);
+  Result<messages::OdometryData> o = messages::fromProto(message);
   if (!o) return fail(o.status());
   if (odometry_ && o.value().time_s < odometry_->time_s) {
     return fail(Status::invalid("planner: odometry older than the last one"));

@@ -8,12 +8,12 @@
 #include <optional>
 #include <string>
 
+#include "scrollgrid/edt/edt_field.h"
 #include "scrollgrid/edt/multires_edt.h"
-#include "scrollgrid/flight/edt_field.h"
 #include "scrollgrid/messages.pb.h"
+#include "scrollgrid/messages/codec.h"
 #include "scrollgrid/planning/planner.h"
 #include "scrollgrid/planning/reference.h"
-#include "scrollgrid/sim/vehicle.h"
 
 namespace scrollgrid::services {
 
@@ -64,10 +64,11 @@ class PlannerNode {
   PlannerNodeConfig config_;
   std::unique_ptr<planning::Planner> planner_;
   std::unique_ptr<edt::MultiresEdt> field_;  // distances only (importState); stable for view_
-  flight::EdtField view_;
-  std::optional<sim::Odometry> odometry_;  // the latest, decoded
-  std::int64_t field_stamp_ns_ = 0;        // of the newest image the field reflects
-  std::uint64_t edt_seq_ = 0;              // of the update the field is at (0: none yet)
+  edt::EdtField view_;
+  std::optional<messages::OdometryData> odometry_;  // the latest, decoded
+  std::int64_t field_stamp_ns_ = 0;                 // of the newest image the field reflects
+  std::uint64_t edt_seq_ = 0;                       // of the update the field is at (0: none yet)
+  std::uint64_t edt_epoch_ = 0;                     // of the EDT process that sent it
   bool behind_ = false;
   std::optional<planning::LineReference> reference_;
   std::uint64_t seq_ = 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "scrollgrid/flight/flight.h"
 #include "scrollgrid/messages/codec.h"
@@ -9,6 +10,27 @@
 #include "scrollgrid/sim/world.h"
 
 namespace scrollgrid::services {
+namespace {
+
+messages::OdometryData odometryData(const sim::Odometry& o) {
+  return {o.time_s, o.position_m, o.orientation, o.velocity_m_s, o.angular_velocity_rad_s};
+}
+
+messages::StereoPairData pairData(sim::StereoPair&& p) {
+  messages::StereoPairData d;
+  d.width_px = p.camera.width_px;
+  d.height_px = p.camera.height_px;
+  d.focal_px = p.camera.focal_px;
+  d.cx_px = p.camera.cx_px;
+  d.cy_px = p.camera.cy_px;
+  d.baseline_m = p.baseline_m;
+  d.world_T_left = p.world_T_left;
+  d.left_u8 = std::move(p.left.pixels);
+  d.right_u8 = std::move(p.right.pixels);
+  return d;
+}
+
+}  // namespace
 
 Status SimNodeConfig::validate() const {
   if (Status s = mission.validate(); !s) return s;
@@ -131,17 +153,17 @@ msg::Odometry SimNode::odometry() {
   msg::Odometry m;
   const sim::Odometry& o = vehicle_->odometry();
   messages::fillHeader(m.mutable_header(), messages::toNs(o.time_s), ++odom_seq_, "world", "sim");
-  messages::toProto(o, &m);
+  messages::toProto(odometryData(o), &m);
   return m;
 }
 
 msg::StereoPair SimNode::renderStereoPair() {
   SCROLLGRID_CHECK(pairs_ != nullptr, "renderStereoPair: the camera mode is not sgbm");
   const sim::Odometry& o = vehicle_->odometry();
-  const sim::StereoPair pair = pairs_->render(sim::cameraPoseFromBody(o.worldTBody()));
+  sim::StereoPair pair = pairs_->render(sim::cameraPoseFromBody(o.worldTBody()));
   msg::StereoPair m;
   messages::fillHeader(m.mutable_header(), messages::toNs(o.time_s), ++image_seq_, "camera", "sim");
-  messages::toProto(pair, &m);
+  messages::toProto(pairData(std::move(pair)), &m);
   ++stats_.frames;
   return m;
 }

@@ -1,10 +1,30 @@
 #include "stereo_node.h"
 
+#include <utility>
+
 #include "scrollgrid/messages/codec.h"
 #include "scrollgrid/sim/camera.h"
 #include "scrollgrid/sim/disparity_source.h"
+#include "scrollgrid/sim/stereo_renderer.h"
 
 namespace scrollgrid::services {
+namespace {
+
+sim::StereoPair simPair(messages::StereoPairData&& d) {
+  sim::StereoPair p;
+  p.camera.width_px = d.width_px;
+  p.camera.height_px = d.height_px;
+  p.camera.focal_px = d.focal_px;
+  p.camera.cx_px = d.cx_px;
+  p.camera.cy_px = d.cy_px;
+  p.baseline_m = d.baseline_m;
+  p.world_T_left = d.world_T_left;
+  p.left = sim::GreyImage{d.width_px, d.height_px, std::move(d.left_u8)};
+  p.right = sim::GreyImage{d.width_px, d.height_px, std::move(d.right_u8)};
+  return p;
+}
+
+}  // namespace
 
 Status StereoNodeConfig::validate() const {
   if (Status s = sgbm.validate(); !s) return s;
@@ -20,19 +40,20 @@ Result<StereoNode> StereoNode::create(const StereoNodeConfig& config) {
 
 Result<msg::Disparity> StereoNode::onPair(const msg::StereoPair& message,
                                           const std::vector<std::uint8_t>* bulk) {
-  Result<sim::StereoPair> pair = messages::fromProto(message, bulk);
-  if (!pair) {
+  Result<messages::StereoPairData> decoded = messages::fromProto(message, bulk);
+  if (!decoded) {
     ++stats_.invalid;
-    stats_.last_error = pair.status().message();
-    return pair.status();
+    stats_.last_error = decoded.status().message();
+    return decoded.status();
   }
-  const std::vector<float> full = sim::sgbmDisparity(pair.value(), config_.sgbm);
+  const sim::StereoPair pair = simPair(std::move(decoded).value());
+  const std::vector<float> full = sim::sgbmDisparity(pair, config_.sgbm);
   messages::DisparityData d;
-  d.disparity_px = sim::thesisImageFromSgbm(full, pair.value().camera, config_.min_valid_fraction,
+  d.disparity_px = sim::thesisImageFromSgbm(full, pair.camera, config_.min_valid_fraction,
                                             config_.mask_outside_sensor_fov);
   d.camera = sim::thesisDisparityCamera();
-  d.camera.baseline_m = pair.value().baseline_m;
-  d.world_T_camera = pair.value().world_T_left;
+  d.camera.baseline_m = pair.baseline_m;
+  d.world_T_camera = pair.world_T_left;
   msg::Disparity out;
   *out.mutable_header() = message.header();
   out.mutable_header()->set_source("stereo");

@@ -1,7 +1,7 @@
 // BM_PlanOptimize/<grid> (faithful ewok planner) and BM_PlanOptimizeBetter/<grid> (guided planner): one
 // full replanning tick (checks, optimisation, clearance check, commit) on the real distance field of each
 // thesis grid: the grid of the synthetic forest flight after its first second (support/forest_flight.h),
-// its EDT (truncated at 1 m) seen through flight::EdtField. Ticks are replayed from snapshots of a
+// its EDT (truncated at 1 m) seen through edt::EdtField. Ticks are replayed from snapshots of a
 // closed-loop flight on that field (perfect tracking, reference 1.5 m/s parallel to the forest flight's
 // line, from the free point nearest to the camera's last position).
 //
@@ -17,8 +17,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include "scrollgrid/edt/edt_field.h"
 #include "scrollgrid/edt/multires_edt.h"
-#include "scrollgrid/flight/edt_field.h"
 #include "scrollgrid/planning/reference.h"
 #include "support/forest_flight.h"
 #include "support/planning_harness.h"
@@ -59,7 +59,7 @@ Scene& scene(const std::string& key) {
       }
     }
     s->flight.goal_m = s->flight.start_m + Eigen::Vector3d(40.0, 0.0, 0.0);
-    const flight::EdtField field(s->edt);
+    const edt::EdtField field(s->edt);
     for (bool guided : {false, true}) {
       s->snapshots[guided] = test::recordTicks(*test::makePlanner(guided), field, s->flight, kSnapshotTicks);
     }
@@ -73,7 +73,7 @@ void runTicks(benchmark::State& state, bool guided, const std::string& key) {
   const std::vector<test::TickSnapshot>& snaps = sc.snapshots.at(guided);
   const planning::LineReference reference =
       planning::LineReference::create(sc.flight.start_m, sc.flight.goal_m, sc.flight.speed_m_s, 0.0).value();
-  flight::EdtField field(sc.edt);
+  edt::EdtField field(sc.edt);
   std::vector<double> ms;
   long long evals = 0, fallbacks = 0;
   std::size_t k = 0;

@@ -6,8 +6,8 @@
 #include <ostream>
 #include <utility>
 
+#include "scrollgrid/edt/edt_field.h"
 #include "scrollgrid/edt/multires_edt.h"
-#include "scrollgrid/flight/edt_field.h"
 #include "scrollgrid/occupancy/grid_specs.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"
 #include "scrollgrid/planning/committed_trajectory.h"
@@ -118,7 +118,8 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
   Result<edt::MultiresEdt> made_edt = edt::MultiresEdt::create(grid.geometry().config(), edt_options);
   if (!made_edt) return made_edt.status();
   edt::MultiresEdt& edt = made_edt.value();
-  EdtField field(edt);
+  edt::EdtField field(edt);
+  field.setOccupancy(&grid);
 
   Result<std::unique_ptr<planning::Planner>> planner =
       planning::makePlanner(config.planner, config.max_velocity_m_s, config.deterministic);

@@ -212,22 +212,22 @@ Result<DisparityData> fromProto(const msg::Disparity& m, const std::vector<std::
   return d;
 }
 
-void toProto(const sim::StereoPair& p, msg::StereoPair* out) {
+void toProto(const StereoPairData& p, msg::StereoPair* out) {
   msg::CameraModel* c = out->mutable_camera();
-  c->set_width_px(static_cast<std::uint32_t>(p.camera.width_px));
-  c->set_height_px(static_cast<std::uint32_t>(p.camera.height_px));
-  c->set_focal_px(p.camera.focal_px);
+  c->set_width_px(static_cast<std::uint32_t>(p.width_px));
+  c->set_height_px(static_cast<std::uint32_t>(p.height_px));
+  c->set_focal_px(p.focal_px);
   c->set_baseline_m(p.baseline_m);
-  c->set_cx_px(p.camera.cx_px);
-  c->set_cy_px(p.camera.cy_px);
+  c->set_cx_px(p.cx_px);
+  c->set_cy_px(p.cy_px);
   c->set_min_disparity_px(0.0);
   c->set_max_disparity_px(0.0);
   toProto(p.world_T_left, out->mutable_world_t_camera());
-  out->set_left_u8(std::string(p.left.pixels.begin(), p.left.pixels.end()));
-  out->set_right_u8(std::string(p.right.pixels.begin(), p.right.pixels.end()));
+  out->set_left_u8(std::string(p.left_u8.begin(), p.left_u8.end()));
+  out->set_right_u8(std::string(p.right_u8.begin(), p.right_u8.end()));
 }
 
-Result<sim::StereoPair> fromProto(const msg::StereoPair& m, const std::vector<std::uint8_t>* bulk) {
+Result<StereoPairData> fromProto(const msg::StereoPair& m, const std::vector<std::uint8_t>* bulk) {
   if (Status s = validateHeader(m.header()); !s) return s;
   const msg::CameraModel& c = m.camera();
   if (c.width_px() < 16 || c.height_px() < 16 || c.width_px() > 4096 || c.height_px() > 4096)
@@ -239,21 +239,17 @@ Result<sim::StereoPair> fromProto(const msg::StereoPair& m, const std::vector<st
   if (!std::isfinite(c.cx_px()) || !std::isfinite(c.cy_px()) || c.cx_px() < 0.0 || c.cy_px() < 0.0 ||
       c.cx_px() > c.width_px() || c.cy_px() > c.height_px())
     return Status::invalid("stereo pair: principal point outside the image");
-  sim::StereoPair p;
-  p.camera.width_px = static_cast<int>(c.width_px());
-  p.camera.height_px = static_cast<int>(c.height_px());
-  p.camera.focal_px = c.focal_px();
-  p.camera.cx_px = c.cx_px();
-  p.camera.cy_px = c.cy_px();
+  StereoPairData p;
+  p.width_px = static_cast<int>(c.width_px());
+  p.height_px = static_cast<int>(c.height_px());
+  p.focal_px = c.focal_px();
+  p.cx_px = c.cx_px();
+  p.cy_px = c.cy_px();
   p.baseline_m = c.baseline_m();
   Result<Eigen::Isometry3d> pose = fromProto(m.world_t_camera());
   if (!pose) return pose.status();
   p.world_T_left = pose.value();
   const std::size_t n = static_cast<std::size_t>(c.width_px()) * c.height_px();
-  for (sim::GreyImage* g : {&p.left, &p.right}) {
-    g->width_px = p.camera.width_px;
-    g->height_px = p.camera.height_px;
-  }
   if (m.has_bulk()) {
     if (bulk == nullptr) return Status::invalid("stereo pair: names shared memory that was not read");
     if (bulk->size() != 2 * n) {
@@ -261,31 +257,34 @@ Result<sim::StereoPair> fromProto(const msg::StereoPair& m, const std::vector<st
                              " bytes in shared memory for two " + std::to_string(c.width_px()) + "x" +
                              std::to_string(c.height_px()) + " images");
     }
-    p.left.pixels.assign(bulk->begin(), bulk->begin() + static_cast<std::ptrdiff_t>(n));
-    p.right.pixels.assign(bulk->begin() + static_cast<std::ptrdiff_t>(n), bulk->end());
+    p.left_u8.assign(bulk->begin(), bulk->begin() + static_cast<std::ptrdiff_t>(n));
+    p.right_u8.assign(bulk->begin() + static_cast<std::ptrdiff_t>(n), bulk->end());
   } else {
     if (m.left_u8().size() != n || m.right_u8().size() != n)
       return Status::invalid("stereo pair: image sizes do not match the camera");
-    p.left.pixels.assign(m.left_u8().begin(), m.left_u8().end());
-    p.right.pixels.assign(m.right_u8().begin(), m.right_u8().end());
+    p.left_u8.assign(m.left_u8().begin(), m.left_u8().end());
+    p.right_u8.assign(m.right_u8().begin(), m.right_u8().end());
   }
   return p;
 }
 
-void toProto(const sim::Odometry& o, msg::Odometry* out) {
-  toProto(o.worldTBody(), out->mutable_world_t_body());
+void toProto(const OdometryData& o, msg::Odometry* out) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() = o.orientation.toRotationMatrix();
+  pose.translation() = o.position_m;
+  toProto(pose, out->mutable_world_t_body());
   toProto(o.velocity_m_s, out->mutable_velocity_m_s());
   toProto(o.angular_velocity_rad_s, out->mutable_angular_velocity_rad_s());
 }
 
-Result<sim::Odometry> fromProto(const msg::Odometry& m) {
+Result<OdometryData> fromProto(const msg::Odometry& m) {
   if (Status s = validateHeader(m.header()); !s) return s;
   Result<Eigen::Isometry3d> pose = fromProto(m.world_t_body());
   if (!pose) return pose.status();
   if (!plausible(m.velocity_m_s()) || !plausible(m.angular_velocity_rad_s())) {
     return Status::invalid("odometry: non-finite velocity");
   }
-  sim::Odometry o;
+  OdometryData o;
   o.time_s = toS(m.header().stamp_ns());
   o.position_m = pose.value().translation();
   o.orientation = Eigen::Quaterniond(pose.value().rotation());

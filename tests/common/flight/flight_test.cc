@@ -1,4 +1,4 @@
-// The in-process flight (flight.h), its EDT adapter (edt_field.h) and campaigns (trials.h).
+// The in-process flight (flight.h), the EDT adapter (edt/edt_field.h) and campaigns (trials.h).
 
 #include "scrollgrid/flight/flight.h"
 
@@ -11,11 +11,10 @@
 
 #include <gtest/gtest.h>
 
+#include "scrollgrid/edt/edt_field.h"
 #include "scrollgrid/edt/multires_edt.h"
-#include "scrollgrid/flight/edt_field.h"
 #include "scrollgrid/flight/trials.h"
 #include "scrollgrid/occupancy/grid_specs.h"
-#include "scrollgrid/planning/committed_trajectory.h"
 #include "support/forest_flight.h"
 #include "support/random.h"
 
@@ -42,7 +41,7 @@ TEST(EdtField, ForwardsTheTransformAndItsStamp) {
   opt.incremental = false;
   edt::MultiresEdt e = edt::MultiresEdt::create(g.geometry().config(), opt).value();
   ASSERT_TRUE(e.computeBatch(g).isOk());
-  flight::EdtField field(e);
+  edt::EdtField field(e);
   EXPECT_TRUE(std::isnan(field.stampS()));
   field.setStampS(4.5);
   EXPECT_EQ(field.stampS(), 4.5);

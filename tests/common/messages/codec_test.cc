@@ -6,6 +6,7 @@
 #include <limits>
 #include <random>
 
+#include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
 #include "scrollgrid/occupancy/grid_specs.h"
@@ -222,14 +223,64 @@ TEST(Codec, TrajectoryAndOdometryRoundTripAndRejectBadValues) {
   stamp(&om);
   om.mutable_header()->set_stamp_ns(toNs(o.time_s));
   toProto(o, &om);
-  Result<sim::Odometry> ob = fromProto(om);
+  Result<OdometryData> ob = fromProto(wireCopy(om));
   ASSERT_TRUE(ob.isOk()) << ob.status().message();
   EXPECT_TRUE(ob.value().position_m.isApprox(o.position_m));
   EXPECT_TRUE(ob.value().velocity_m_s.isApprox(o.velocity_m_s));
-  EXPECT_NEAR(ob.value().yawRad(), 0.7, 1e-12);
+  EXPECT_TRUE(ob.value().angular_velocity_rad_s.isApprox(o.angular_velocity_rad_s));
+  EXPECT_LT(ob.value().orientation.angularDistance(o.orientation), 1e-12);
   EXPECT_DOUBLE_EQ(ob.value().time_s, 4.0);
   om.mutable_velocity_m_s()->set_z(INFINITY);
   EXPECT_FALSE(fromProto(om).isOk());
+}
+
+TEST(Codec, StereoPairRoundTripsAndRejectsBadValues) {
+  StereoPairData p;
+  p.width_px = 32;
+  p.height_px = 20;
+  p.focal_px = 30.0;
+  p.cx_px = 15.5;
+  p.cy_px = 9.5;
+  p.baseline_m = 0.11;
+  p.world_T_left.translation() = Eigen::Vector3d(1.0, -2.0, 1.5);
+  for (int i = 0; i < 32 * 20; ++i) {
+    p.left_u8.push_back(static_cast<std::uint8_t>(i));
+    p.right_u8.push_back(static_cast<std::uint8_t>(3 * i));
+  }
+  msg::StereoPair m;
+  stamp(&m);
+  m.mutable_header()->set_frame_id("camera");
+  toProto(p, &m);
+  Result<StereoPairData> back = fromProto(wireCopy(m));
+  ASSERT_TRUE(back.isOk()) << back.status().message();
+  EXPECT_EQ(back.value().width_px, 32);
+  EXPECT_EQ(back.value().height_px, 20);
+  EXPECT_EQ(back.value().focal_px, 30.0);
+  EXPECT_EQ(back.value().cx_px, 15.5);
+  EXPECT_EQ(back.value().cy_px, 9.5);
+  EXPECT_EQ(back.value().baseline_m, 0.11);
+  EXPECT_TRUE(back.value().world_T_left.isApprox(p.world_T_left));
+  EXPECT_EQ(back.value().left_u8, p.left_u8);
+  EXPECT_EQ(back.value().right_u8, p.right_u8);
+  // The same pixels from shared memory (left then right).
+  msg::StereoPair shared = m;
+  shared.clear_left_u8();
+  shared.clear_right_u8();
+  shared.mutable_bulk()->set_size_bytes(2 * 32 * 20);
+  std::vector<std::uint8_t> bulk = p.left_u8;
+  bulk.insert(bulk.end(), p.right_u8.begin(), p.right_u8.end());
+  Result<StereoPairData> from_bulk = fromProto(shared, &bulk);
+  ASSERT_TRUE(from_bulk.isOk()) << from_bulk.status().message();
+  EXPECT_EQ(from_bulk.value().right_u8, p.right_u8);
+  bulk.pop_back();
+  EXPECT_FALSE(fromProto(shared, &bulk).isOk());
+  EXPECT_FALSE(fromProto(shared).isOk());
+  msg::StereoPair bad = m;
+  bad.mutable_camera()->set_baseline_m(0.0);
+  EXPECT_FALSE(fromProto(bad).isOk());
+  bad = m;
+  bad.mutable_right_u8()->pop_back();
+  EXPECT_FALSE(fromProto(bad).isOk());
 }
 
 TEST(Codec, GoalRoundTripsAndRejectsBadValues) {

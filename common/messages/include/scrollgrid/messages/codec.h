@@ -1,6 +1,7 @@
 #pragma once
-// Conversion between the core's types and the pipeline's messages (proto/scrollgrid/messages.proto), and
-// the validation of everything received: a decoder returns an error naming the first problem (sizes,
+// Conversion between the core's types (or plain structs of this file, where the core has no type of its
+// own: stereo pairs, odometry) and the pipeline's messages (proto/scrollgrid/messages.proto), and the
+// validation of everything received: a decoder returns an error naming the first problem (sizes,
 // dimensions, ranges, NaN or infinite values, unknown names) and never a half-filled value. Bulk arrays are
 // inline here; the services move them through shared memory (BulkRef) when peers share a host.
 
@@ -16,8 +17,6 @@
 #include "scrollgrid/messages.pb.h"
 #include "scrollgrid/occupancy/camera.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"
-#include "scrollgrid/sim/stereo_renderer.h"
-#include "scrollgrid/sim/vehicle.h"
 
 namespace scrollgrid::messages {
 
@@ -49,14 +48,33 @@ void toProto(const DisparityData& d, msg::Disparity* out);  // inline pixels
 Result<DisparityData> fromProto(const msg::Disparity& m, const std::vector<std::uint8_t>* bulk = nullptr);
 
 // --- stereo pairs ---
+// A rectified grey stereo pair: both cameras have the same pinhole intrinsics, the right one sits
+// baseline_m along the left's +x.
+struct StereoPairData {
+  int width_px = 0;
+  int height_px = 0;
+  double focal_px = 0.0;
+  double cx_px = 0.0;
+  double cy_px = 0.0;
+  double baseline_m = 0.0;
+  Eigen::Isometry3d world_T_left = Eigen::Isometry3d::Identity();
+  std::vector<std::uint8_t> left_u8, right_u8;  // row-major, width_px * height_px each
+};
 // The camera model carries the pair's pinhole camera and baseline (its disparity range is unused: 0).
-void toProto(const sim::StereoPair& p, msg::StereoPair* out);  // inline pixels
+void toProto(const StereoPairData& p, msg::StereoPair* out);  // inline pixels
 // Pixels from the message (inline) or from `bulk` (left then right) when the message names shared memory.
-Result<sim::StereoPair> fromProto(const msg::StereoPair& m, const std::vector<std::uint8_t>* bulk = nullptr);
+Result<StereoPairData> fromProto(const msg::StereoPair& m, const std::vector<std::uint8_t>* bulk = nullptr);
 
 // --- odometry ---
-void toProto(const sim::Odometry& o, msg::Odometry* out);
-Result<sim::Odometry> fromProto(const msg::Odometry& m);
+struct OdometryData {
+  double time_s = 0.0;  // the header's stamp (toProto leaves the header to fillHeader)
+  Eigen::Vector3d position_m{0.0, 0.0, 0.0};
+  Eigen::Quaterniond orientation = Eigen::Quaterniond::Identity();  // world_R_body
+  Eigen::Vector3d velocity_m_s{0.0, 0.0, 0.0};                      // world frame
+  Eigen::Vector3d angular_velocity_rad_s{0.0, 0.0, 0.0};            // body frame
+};
+void toProto(const OdometryData& o, msg::Odometry* out);
+Result<OdometryData> fromProto(const msg::Odometry& m);
 
 // --- map deltas and keyframes ---
 void toProto(const edt::MapDelta& d, int num_levels, msg::MapDelta* out);

@@ -1,8 +1,11 @@
 #include "planner_node.h"
 
-#include "scrollgrid/planning/planner_factory.h"
+#include <algorithm>
+
 #include "scrollgrid/messages/codec.h"
 #include "scrollgrid/occupancy/grid_specs.h"
+#include "scrollgrid/planning/committed_trajectory.h"
+#include "scrollgrid/planning/planner_factory.h"
 
 namespace scrollgrid::services {
 
@@ -93,13 +96,14 @@ std::optional<msg::Trajectory> PlannerNode::tick() {
   ++stats_.ticks;
   stats_.fallbacks += rep.braking() ? 1 : 0;
   stats_.last_fallback = planning::fallbackReasonName(rep.fallback);
+  const planning::UniformBspline flown = planning::controllerUpdate(rep);
   messages::TrajectoryUpdate t;
   t.planner = std::string(planner_->name());
-  t.order = rep.window.order();
-  t.dt_s = rep.window.dtS();
+  t.order = flown.order();
+  t.dt_s = flown.dtS();
+  t.start_time_s = flown.startTimeS();
+  t.control_points_m = flown.controlPoints();
   t.reset = rep.reset;
-  t.reset_start_time_s = rep.reset_start_time_s;
-  t.committed_m = rep.committed_m;
   t.fallback = stats_.last_fallback;
   t.planned_clearance_m = rep.planned_min_clearance_m;
   msg::Trajectory out;

@@ -1,7 +1,8 @@
 #pragma once
 // The planner service's logic: the latest distance field (a copy of the EDT service's distances), the
-// latest odometry and the goal; a replanning tick makes the committed control points of a trajectory
-// message. Any planning::Planner works behind it (ewok, guided; a user's own through the same topics).
+// latest odometry and the goal; a replanning tick makes a trajectory message, the spline the controller
+// flies from the tick on (planning::controllerUpdate). Any planning::Planner works behind it (ewok,
+// guided; a user's own through the same topics).
 
 #include <cstdint>
 #include <memory>

@@ -186,30 +186,29 @@ Status SimNode::onTrajectory(const msg::Trajectory& message) {
     stats_.last_error = t.status().message();
     return t.status();
   }
-  // A plan reflects images the simulator took: not newer than now (one frame of slack), and a new spline
+  const messages::TrajectoryUpdate& u = t.value();
+  // A plan reflects images the simulator took: not newer than now (one frame of slack), and its spline
   // cannot start far in the future.
   const std::int64_t now_ns = messages::toNs(vehicle_->timeS());
   if (message.header().stamp_ns() > now_ns + messages::toNs(0.1) ||
-      (t.value().reset && t.value().reset_start_time_s > vehicle_->timeS() + 10.0)) {
+      u.start_time_s > vehicle_->timeS() + 10.0) {
     ++stats_.invalid;
     stats_.last_error = "sim: trajectory stamped in the future";
     return Status::invalid(stats_.last_error);
   }
   const std::uint64_t seq = message.header().seq();
   // A new planner process starts its sequence again at 1: accept a reset from anyone, else in order.
-  if (!t.value().reset && seq <= last_trajectory_seq_) {
+  if (!u.reset && seq <= last_trajectory_seq_) {
     ++stats_.invalid;
     stats_.last_error = "sim: trajectory sequence not increasing";
     return Status::invalid(stats_.last_error);
   }
-  if (!t.value().reset && executed_.empty()) {
-    ++stats_.invalid;
-    stats_.last_error = "sim: the first trajectory must start a spline (reset)";
-    return Status::invalid(stats_.last_error);
-  }
   last_trajectory_seq_ = seq;
-  executed_.commit(t.value().order, t.value().dt_s, t.value().reset, t.value().reset_start_time_s,
-                   t.value().committed_m, vehicle_->timeS());
+  // Each message is the whole spline flown from its start on: it replaces what the controller holds from
+  // there, so that a lost message changes nothing once a later one overlaps (or starts a new spline when
+  // none does, as after a reset or when the first messages were lost).
+  executed_.update(planning::UniformBspline(u.order, u.dt_s, u.start_time_s, u.control_points_m), u.reset,
+                   vehicle_->timeS());
   ++stats_.trajectories;
   return Status::ok();
 }

@@ -1,7 +1,7 @@
 #pragma once
 // The simulator service's logic: the forest, the vehicle (rigid body + Lee controller tracking the
-// trajectory messages' committed spline), the stereo camera and the ground-truth run monitor. It stands
-// in for a real camera and autopilot on the same topics.
+// spline the trajectory messages make, planning::CommittedTrajectory), the stereo camera and the ground-truth
+// run monitor. It stands in for a real camera and autopilot on the same topics.
 //
 // Successive forests (long runs in one clock): when a forest's outcome is decided and more are due, the
 // next one (seed + 1, ...) is placed so that its start is where the vehicle is, the world becomes that
@@ -71,10 +71,15 @@ class SimNode {
   // With camera mode sgbm: the rendered stereo pair instead, for the stereo service to match (inline).
   bool publishesPairs() const { return pairs_ != nullptr; }
   msg::StereoPair renderStereoPair();
+  // Replaces the controller's spline from the message's start time on (CommittedTrajectory::update): a
+  // lost message changes nothing once a later one overlaps. Invalid ones, those stamped in the future and
+  // those out of sequence (but a reset: a restarted planner) are refused and counted.
   Status onTrajectory(const msg::Trajectory& message);
 
   const sim::RunMetrics& metrics() const { return monitor_->metrics(); }  // of the current forest
   const sim::Odometry& state() const { return vehicle_->odometry(); }
+  // The controller's spline, as the trajectory messages made it.
+  const planning::CommittedTrajectory& trajectory() const { return executed_; }
   const SimNodeStats& stats() const { return stats_; }
 
  private:

@@ -130,14 +130,13 @@ TEST(HostileInput, SimulatorRefusesBadTrajectories) {
   SimNode& s = p.sim();
   std::optional<msg::Trajectory> t = p.planner().tick();
   ASSERT_TRUE(t.has_value());
-  std::vector<msg::Trajectory> bad(3, *t);
-  if (bad[0].committed_m_size() > 0) {
-    bad[0].mutable_committed_m(0)->set_z(kNaN);
-  } else {
-    bad[0].set_dt_s(kNaN);
-  }
+  std::vector<msg::Trajectory> bad(5, *t);
+  ASSERT_GT(bad[0].control_points_m_size(), 0);
+  bad[0].mutable_control_points_m(0)->set_z(kNaN);
   bad[1].mutable_header()->set_stamp_ns(messages::toNs(s.state().time_s + 60.0));  // from the future
   bad[2].set_order(99);
+  bad[3].set_start_time_ns(messages::toNs(s.state().time_s + 60.0));  // a spline far in the future
+  bad[4].set_dt_s(kNaN);
   for (std::size_t i = 0; i < bad.size(); ++i) {
     const std::uint64_t invalid = s.stats().invalid;
     EXPECT_FALSE(s.onTrajectory(bad[i]).isOk()) << i;

@@ -478,10 +478,10 @@ void toProto(const TrajectoryUpdate& t, msg::Trajectory* out) {
   out->set_planner(t.planner);
   out->set_order(static_cast<std::uint32_t>(t.order));
   out->set_dt_s(t.dt_s);
+  out->set_start_time_ns(toNs(t.start_time_s));
+  out->clear_control_points_m();
+  for (const Eigen::Vector3d& p : t.control_points_m) toProto(p, out->add_control_points_m());
   out->set_reset(t.reset);
-  out->set_reset_start_time_ns(toNs(t.reset_start_time_s));
-  out->clear_committed_m();
-  for (const Eigen::Vector3d& p : t.committed_m) toProto(p, out->add_committed_m());
   out->set_fallback(t.fallback);
   out->set_planned_clearance_m(t.planned_clearance_m);
 }
@@ -492,19 +492,19 @@ Result<TrajectoryUpdate> fromProto(const msg::Trajectory& m) {
   if (m.order() < 2 || m.order() > 10) return Status::invalid("trajectory: spline order must be in [2, 10]");
   if (!std::isfinite(m.dt_s()) || m.dt_s() <= 0.0 || m.dt_s() > 10.0)
     return Status::invalid("trajectory: dt must be in (0, 10] s");
-  if (m.committed_m_size() > kMaxPoints) return Status::invalid("trajectory: too many control points");
-  if (m.reset() && m.committed_m_size() < static_cast<int>(m.order())) {
-    return Status::invalid("trajectory: a reset needs at least `order` control points");
-  }
+  if (m.start_time_ns() < 0) return Status::invalid("trajectory: negative start time");
+  if (m.control_points_m_size() > kMaxPoints) return Status::invalid("trajectory: too many control points");
+  if (m.control_points_m_size() < static_cast<int>(m.order()))
+    return Status::invalid("trajectory: a spline needs at least `order` control points");
   t.planner = m.planner().substr(0, 64);
   t.order = static_cast<int>(m.order());
   t.dt_s = m.dt_s();
-  t.reset = m.reset();
-  t.reset_start_time_s = toS(m.reset_start_time_ns());
-  for (const msg::Vector3& p : m.committed_m()) {
+  t.start_time_s = toS(m.start_time_ns());
+  for (const msg::Vector3& p : m.control_points_m()) {
     if (!plausible(p)) return Status::invalid("trajectory: control point not finite or beyond 1e6 m");
-    t.committed_m.push_back(fromProto(p));
+    t.control_points_m.push_back(fromProto(p));
   }
+  t.reset = m.reset();
   t.fallback = m.fallback().substr(0, 32);
   t.planned_clearance_m = m.planned_clearance_m();
   return t;

@@ -7,20 +7,41 @@
 
 namespace scrollgrid::planning {
 
-void CommittedTrajectory::commit(const TickReport& report, double now_s) {
-  commit(report.window.order(), report.window.dtS(), report.reset, report.reset_start_time_s,
-         report.committed_m, now_s);
+UniformBspline controllerUpdate(const TickReport& report) {
+  const UniformBspline& flown = report.flown;
+  if (!report.reset) return flown;
+  const long before = std::lround((flown.startTimeS() - report.reset_start_time_s) / flown.dtS());
+  if (before <= 0 || before > static_cast<long>(report.committed_m.size())) return flown;
+  std::vector<Vector3> points(report.committed_m.begin(), report.committed_m.begin() + before);
+  points.insert(points.end(), flown.controlPoints().begin(), flown.controlPoints().end());
+  return UniformBspline(flown.order(), flown.dtS(), report.reset_start_time_s, std::move(points));
 }
 
-void CommittedTrajectory::commit(int order, double dt_s, bool reset, double reset_start_time_s,
-                                 const std::vector<Vector3>& points, double now_s) {
-  if (points.empty()) return;
-  if (!spline_ || reset) {
-    closed_jerk_ += pieceJerk(now_s);
-    spline_ = UniformBspline(order, dt_s, reset_start_time_s, points);
+void CommittedTrajectory::commit(const TickReport& report, double now_s) {
+  update(controllerUpdate(report), report.reset, now_s);
+}
+
+void CommittedTrajectory::update(const UniformBspline& update, bool reset, double now_s) {
+  if (update.numControlPoints() == 0) return;
+  closeJerkUntil(now_s);
+  // Where the update's first point lies on the current piece; knots within a thousandth of dt match
+  // (start times cross the wire in nanoseconds).
+  bool continues =
+      spline_.has_value() && !reset && update.order() == spline_->order() && update.dtS() == spline_->dtS();
+  long index = 0;
+  if (continues) {
+    const double knots = (update.startTimeS() - spline_->startTimeS()) / spline_->dtS();
+    index = std::lround(knots);
+    continues = std::abs(knots - static_cast<double>(index)) < 1e-3 && index >= 0 &&
+                index <= spline_->numControlPoints();
+  }
+  if (!continues) {
+    spline_ = update;
     return;
   }
-  for (const Vector3& p : points) spline_->pushBack(p);
+  std::vector<Vector3>& points = spline_->controlPoints();
+  points.resize(static_cast<std::size_t>(index));
+  points.insert(points.end(), update.controlPoints().begin(), update.controlPoints().end());
 }
 
 const UniformBspline& CommittedTrajectory::spline() const {
@@ -39,9 +60,15 @@ CommittedTrajectory::Sample CommittedTrajectory::sample(double t_s) const {
   return out;
 }
 
-double CommittedTrajectory::pieceJerk(double t_s) const {
-  if (empty() || t_s <= spline_->startTimeS()) return 0.0;
-  return spline_->integralSquaredDerivative(3, spline_->startTimeS(), std::min(t_s, spline_->endTimeS()));
+double CommittedTrajectory::uncountedJerk(double t_s) const {
+  if (empty() || !(t_s > counted_s_)) return 0.0;
+  return spline_->integralSquaredDerivative(3, counted_s_, t_s);
+}
+
+void CommittedTrajectory::closeJerkUntil(double t_s) {
+  if (!(t_s > counted_s_)) return;
+  closed_jerk_ += uncountedJerk(t_s);
+  counted_s_ = t_s;
 }
 
 void CommittedTrajectory::forgetBefore(double t_s) {
@@ -52,11 +79,11 @@ void CommittedTrajectory::forgetBefore(double t_s) {
       std::min(s.numSegments() - 1, static_cast<int>(std::floor((t_s - s.startTimeS()) / s.dtS())));
   if (old < kBatch) return;
   const double new_start_s = s.segmentStartS(old);
-  closed_jerk_ += s.integralSquaredDerivative(3, s.startTimeS(), new_start_s);
+  closeJerkUntil(new_start_s);
   std::vector<Vector3> kept(s.controlPoints().begin() + old, s.controlPoints().end());
   spline_ = UniformBspline(s.order(), s.dtS(), new_start_s, std::move(kept));
 }
 
-double CommittedTrajectory::squaredJerkM2S5(double t_s) const { return closed_jerk_ + pieceJerk(t_s); }
+double CommittedTrajectory::squaredJerkM2S5(double t_s) const { return closed_jerk_ + uncountedJerk(t_s); }
 
 }  // namespace scrollgrid::planning

@@ -3,6 +3,7 @@
 #include "scrollgrid/messages/codec.h"
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <random>
 
@@ -198,27 +199,52 @@ TEST(Codec, TrajectoryAndOdometryRoundTripAndRejectBadValues) {
   TrajectoryUpdate t;
   t.planner = "guided";
   t.reset = true;
-  t.reset_start_time_s = 12.5;
-  for (int i = 0; i < 7; ++i) t.committed_m.emplace_back(i, 0.5 * i, 1.0);
+  t.start_time_s = 12.5;
+  t.order = 6;
+  t.dt_s = 0.5;
+  for (int i = 0; i < 7; ++i) t.control_points_m.emplace_back(i, 0.5 * i, 1.0);
   msg::Trajectory m;
   stamp(&m);
   toProto(t, &m);
-  Result<TrajectoryUpdate> back = fromProto(m);
+  Result<TrajectoryUpdate> back = fromProto(wireCopy(m));
   ASSERT_TRUE(back.isOk()) << back.status().message();
-  EXPECT_EQ(back.value().committed_m, t.committed_m);
-  EXPECT_DOUBLE_EQ(back.value().reset_start_time_s, 12.5);
-  msg::Trajectory bad = m;
-  bad.mutable_committed_m(2)->set_y(std::nan(""));
-  EXPECT_FALSE(fromProto(bad).isOk());
-  bad = m;
-  bad.set_order(40);
-  EXPECT_FALSE(fromProto(bad).isOk());
-  bad = m;
-  bad.mutable_committed_m()->DeleteSubrange(0, 2);  // a reset with fewer than `order` points
-  EXPECT_FALSE(fromProto(bad).isOk());
+  EXPECT_EQ(back.value().control_points_m, t.control_points_m);
+  EXPECT_DOUBLE_EQ(back.value().start_time_s, 12.5);
+  EXPECT_EQ(back.value().order, 6);
+  EXPECT_EQ(back.value().dt_s, 0.5);
+  EXPECT_TRUE(back.value().reset);
+  EXPECT_EQ(back.value().planner, "guided");
+  const auto rejected = [&](const std::function<void(msg::Trajectory&)>& mutate) {
+    msg::Trajectory x = m;
+    mutate(x);
+    return !fromProto(x).isOk();
+  };
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.mutable_control_points_m(2)->set_y(std::nan("")); }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.mutable_control_points_m(0)->set_x(INFINITY); }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.mutable_control_points_m(6)->set_z(2e6); }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.set_order(40); }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.set_order(1); }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.set_dt_s(0.0); }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.set_dt_s(-0.5); }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.set_dt_s(std::nan("")); }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.set_start_time_ns(-1); }));
+  // Fewer than `order` points make no segment, with or without reset.
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.mutable_control_points_m()->DeleteSubrange(0, 2); }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) {
+    x.set_reset(false);
+    x.mutable_control_points_m()->DeleteSubrange(0, 2);
+  }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) {
+    for (int i = 0; i < 5000; ++i) *x.add_control_points_m() = x.control_points_m(0);
+  }));
+  EXPECT_TRUE(rejected([](msg::Trajectory& x) { x.mutable_header()->set_seq(0); }));
 
-  sim::Odometry o = sim::Multirotor::hoverAt({1.0, 2.0, 3.0}, 0.7, 4.0);
+  OdometryData o;
+  o.time_s = 4.0;
+  o.position_m = {1.0, 2.0, 3.0};
+  o.orientation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d::UnitZ()));
   o.velocity_m_s = {0.1, 0.2, 0.3};
+  o.angular_velocity_rad_s = {0.0, 0.0, 0.4};
   msg::Odometry om;
   stamp(&om);
   om.mutable_header()->set_stamp_ns(toNs(o.time_s));

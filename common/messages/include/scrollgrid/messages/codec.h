@@ -105,13 +105,16 @@ void toProto(const GoalData& g, msg::Goal* out);
 Result<GoalData> fromProto(const msg::Goal& m);
 
 // --- trajectories ---
+// What the controller flies from a planner tick on: a uniform B-spline (order, dt_s, the time of its first
+// control point's knot, at least `order` points) that replaces the controller's points from its start on
+// (planning::CommittedTrajectory::update); reset: the planner re-initialised, a new spline starts.
 struct TrajectoryUpdate {
   std::string planner;
   int order = 6;
   double dt_s = 0.5;
+  double start_time_s = 0.0;
+  std::vector<Eigen::Vector3d> control_points_m;
   bool reset = false;
-  double reset_start_time_s = 0.0;
-  std::vector<Eigen::Vector3d> committed_m;
   std::string fallback = "none";
   double planned_clearance_m = 0.0;
 };

@@ -1,8 +1,12 @@
 #pragma once
-// The controller's side of the receding horizon: the spline of every control point the planner has
-// committed (TickReport::committed_m), as ewok's B-spline controller appends them. A planner reset starts
-// a new piece at the re-initialised window; the squared jerk of the pieces flown before is kept.
+// The controller's side of the receding horizon: the spline it flies. Every planner tick hands it what to
+// fly from then on (TickReport::flown), a spline whose start time places its control points on the
+// controller's: they replace the controller's points from there on. A lost update is therefore harmless as
+// long as a later one overlaps the points already held. An update that does not continue the current
+// piece (a planner reset, another order or knot spacing, a gap) starts a new piece; the squared jerk of
+// what was flown before is kept.
 
+#include <limits>
 #include <optional>
 
 #include "scrollgrid/planning/bspline.h"
@@ -10,15 +14,23 @@
 
 namespace scrollgrid::planning {
 
+// What a tick hands the controller: report.flown, which starts one knot after the tick's segment (the
+// tick's commit moved the window on). After a reset the controller starts a new piece, which must cover
+// the tick's time as well: the re-initialised window's points before flown's (the head of committed_m,
+// from reset_start_time_s) are put in front.
+UniformBspline controllerUpdate(const TickReport& report);
+
 class CommittedTrajectory {
  public:
   bool empty() const { return !spline_.has_value() || spline_->numSegments() == 0; }
-  // Appends the report's committed points (a new piece when it reset); now_s closes the old piece.
+  // Replaces the points from update's start time on by update's; now_s is when it takes effect (the jerk
+  // flown until then is kept). Its first point's index on the current piece is
+  // round((start - piece start) / dt); a new piece starts instead when reset is set, when there is no
+  // piece, when the order or dt differ, when update starts before the piece, off its knots, or after its
+  // last point (a gap: the updates in between were lost). An update without points is ignored.
+  void update(const UniformBspline& update, bool reset, double now_s);
+  // A planner tick's update: update(controllerUpdate(report), report.reset, now_s).
   void commit(const TickReport& report, double now_s);
-  // The same from its parts (a trajectory message): a reset starts a spline of that order and knot
-  // spacing at reset_start_time_s.
-  void commit(int order, double dt_s, bool reset, double reset_start_time_s,
-              const std::vector<Vector3>& points, double now_s);
   // The current piece (CHECKs !empty()).
   const UniformBspline& spline() const;
 
@@ -30,17 +42,22 @@ class CommittedTrajectory {
   // Position, velocity and acceleration at t (CHECKs !empty()); before the piece its first point, after
   // it its last point at rest.
   Sample sample(double t_s) const;
-  // Integral of |p'''|^2 over everything flown up to t_s (eq. 5.3).
+  // Integral of |p'''|^2 over everything flown up to t_s (eq. 5.3): each piece's points as they were
+  // while they were flown.
   double squaredJerkM2S5(double t_s) const;
   // Drops the segments that end before t_s (their jerk is kept), so that a long flight holds a bounded
   // spline; sampling before t_s is then undefined. Works in batches of 64 segments.
   void forgetBefore(double t_s);
 
  private:
-  double pieceJerk(double t_s) const;
+  // Jerk of the current piece over [counted_s_, t_s].
+  double uncountedJerk(double t_s) const;
+  // Adds the current piece's jerk up to t_s to closed_jerk_ (before its points change).
+  void closeJerkUntil(double t_s);
 
   std::optional<UniformBspline> spline_;
-  double closed_jerk_ = 0.0;
+  double closed_jerk_ = 0.0;  // flown before counted_s_
+  double counted_s_ = -std::numeric_limits<double>::infinity();
 };
 
 }  // namespace scrollgrid::planning

@@ -24,5 +24,6 @@ edt:
 planner:
   planner: guided      # the planner a user would pick (ewok: the thesis baseline)
   map: multires64x32L3@0.15
+  max_velocity_m_s: 5.0  # a cap: the goal's limit (sim.max_velocity_m_s) is flown when lower
   rate_hz: 2.0         # at least; and on every new field
   tick_on_field: true

@@ -23,4 +23,5 @@ edt:
 planner:
   planner: guided      # guided (search-initialised) | ewok (the thesis baseline)
   map: multires64x32L3@0.15
+  max_velocity_m_s: 5.0  # a cap: the goal's limit (sim.max_velocity_m_s) is flown when lower
   rate_hz: 2.0

@@ -182,6 +182,7 @@ std::optional<msg::EdtUpdate> EdtNode::update() {
   msg::EdtUpdate out;
   messages::fillHeader(out.mutable_header(), stamp_ns_, stats_.published, "world", "edt");
   out.set_edt_seq(stats_.published);
+  out.set_edt_epoch(config_.epoch);
   messages::toProto(frame, &out);
   return out;
 }

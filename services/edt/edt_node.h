@@ -29,6 +29,9 @@ struct EdtNodeConfig {
   // recompute and when a consumer asks (requestFullField: it joined or missed an update); with
   // full_every > 0 also every full_every-th update (a full field costs about 10 ms more than a patch).
   int full_every = 0;
+  // Identifies this EDT's run (the service sets its start time), sent in every update (edt_epoch): the
+  // planner applies a patch only to a field of the same run, whose edt_seq starts again at 1.
+  std::uint64_t epoch = 1;
   Status validate() const;
 };
 

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
       .read("threads", &config.threads, "--threads")
       .read("full_every", &config.full_every);
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
+  config.epoch = static_cast<std::uint64_t>(transport::nowNs());
   Result<EdtNode> node = EdtNode::create(config);
   if (!node) return spdlog::error("{}", node.status().message()), 2;
   Result<std::unique_ptr<Bus>> bus = Bus::create("edt", common);

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   bool on_field = false;
   app.add_option("--planner", config.planner, "ewok | guided");
   app.add_option("--map", config.map, "Map spec of the EDT service (key[@cell_m])");
+  app.add_option("--velocity", config.max_velocity_m_s,
+                 "The vehicle's velocity limit (m/s); a goal may ask for less");
   app.add_option("--rate", rate_hz, "Replanning ticks per second")->check(CLI::Range(0.1, 50.0));
   app.add_flag("--on-field", on_field, "Also tick as soon as a new distance field arrives");
   CLI11_PARSE(app, argc, argv);
@@ -29,6 +31,7 @@ int main(int argc, char** argv) {
   cfg.value()
       .read("planner", &config.planner, "--planner")
       .read("map", &config.map, "--map")
+      .read("max_velocity_m_s", &config.max_velocity_m_s, "--velocity")
       .read("rate_hz", &rate_hz, "--rate")
       .read("tick_on_field", &on_field, "--on-field");
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
@@ -45,8 +48,8 @@ int main(int argc, char** argv) {
   auto field_requests =
       transport::Writer::create(b.participant(), topics::kFieldRequest, transport::Qos::kReliable).value();
   installSignalHandlers();
-  spdlog::info("planner up: {} at {} Hz{}, map {}, domain {}", config.planner, rate_hz,
-               on_field ? " and on every new field" : "", config.map, common.domain);
+  spdlog::info("planner up: {} at {} Hz{}, map {}, at most {} m/s, domain {}", config.planner, rate_hz,
+               on_field ? " and on every new field" : "", config.map, config.max_velocity_m_s, common.domain);
 
   Health health;
   std::uint64_t field_seq = 0, odom_seq = 0, goal_seq = 0;
@@ -61,7 +64,12 @@ int main(int argc, char** argv) {
     fields.wait(10);  // wakes as soon as a field arrives
     bool new_field = false;
     for (const msg::Goal& g : takeMessages<msg::Goal>(goals, &health, &goal_seq)) {
-      if (Status s = node.value().onGoal(g); !s) spdlog::warn("dropped a goal: {}", s.message());
+      if (Status s = node.value().onGoal(g); !s) {
+        spdlog::warn("dropped a goal: {}", s.message());
+      } else {
+        spdlog::info("goal ({:.1f}, {:.1f}, {:.1f}) at most {} m/s", g.goal_m().x(), g.goal_m().y(),
+                     g.goal_m().z(), std::min(g.max_velocity_m_s(), config.max_velocity_m_s));
+      }
     }
     for (const msg::Odometry& o : takeMessages<msg::Odometry>(odometry, &health, &odom_seq)) {
       if (Status s = node.value().onOdometry(o); !s) spdlog::warn("dropped odometry: {}", s.message());

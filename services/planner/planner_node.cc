@@ -43,7 +43,9 @@ Status PlannerNode::onEdtUpdate(const msg::EdtUpdate& message, const std::vector
     return fail(Status::invalid("planner: the field's truncation differs from ours"));
   }
   if (f.value().patch) {
-    if (edt_seq_ == 0 || message.edt_seq() != edt_seq_ + 1) {
+    // Only onto the field it was made from: an EDT that restarted numbers its updates from 1 again, and
+    // its first patches do not apply to the previous instance's field.
+    if (edt_seq_ == 0 || message.edt_epoch() != edt_epoch_ || message.edt_seq() != edt_seq_ + 1) {
       ++stats_.skipped_patches;
       behind_ = true;
       return Status::ok();
@@ -56,6 +58,7 @@ Status PlannerNode::onEdtUpdate(const msg::EdtUpdate& message, const std::vector
     return fail(s);
   }
   edt_seq_ = message.edt_seq();
+  edt_epoch_ = message.edt_epoch();
   behind_ = false;
   view_.setStampS(messages::toS(message.header().stamp_ns()));
   field_stamp_ns_ = message.header().stamp_ns();
@@ -80,6 +83,8 @@ Status PlannerNode::onGoal(const msg::Goal& message) {
   Result<planning::LineReference> r = planning::LineReference::create(
       g.value().start_m, g.value().goal_m, g.value().speed_m_s, g.value().start_time_s);
   if (!r) return fail(r.status());
+  const double limit = std::min(g.value().max_velocity_m_s, config_.max_velocity_m_s);
+  if (Status s = planner_->setMaxVelocity(limit); !s) return fail(s);
   reference_ = r.value();
   return Status::ok();
 }

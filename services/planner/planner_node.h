@@ -21,15 +21,16 @@ namespace scrollgrid::services {
 struct PlannerNodeConfig {
   std::string planner = "ewok";  // planning::makePlanner
   std::string map = "multires64x32L3@0.15";
-  double max_velocity_m_s = 2.0;
-  bool deterministic = false;  // the guided planner's wall-clock budget binds in a live pipeline
+  double max_velocity_m_s = 2.0;  // the vehicle's limit; a goal may ask for less (onGoal)
+  bool deterministic = false;     // the guided planner's wall-clock budget binds in a live pipeline
   Status validate() const;
 };
 
 struct PlannerNodeStats {
   std::uint64_t fields = 0, odometry = 0, ticks = 0, fallbacks = 0, invalid = 0;
   std::uint64_t patches = 0;          // of the fields, applied as a patch
-  std::uint64_t skipped_patches = 0;  // patches without their base (an update was missed)
+  std::uint64_t skipped_patches = 0;  // patches without their base (an update was missed, or the EDT
+                                      // restarted: another epoch)
   std::string last_fallback = "none";
   std::string last_error;
 };
@@ -38,16 +39,19 @@ class PlannerNode {
  public:
   static Result<PlannerNode> create(const PlannerNodeConfig& config);
 
-  // A full field replaces ours; a patch applies when it follows the field we hold (edt_seq - 1), else it
-  // is skipped (counted) and the field stays as it was until the next full one: behind() is true then,
-  // and the field's stamp ages until the planner's staleness check brakes.
+  // A full field replaces ours; a patch applies when it follows the field we hold (the same edt_epoch,
+  // edt_seq - 1), else it is skipped (counted) and the field stays as it was until the next full one:
+  // behind() is true then, and the field's stamp ages until the planner's staleness check brakes.
   Status onEdtUpdate(const msg::EdtUpdate& message, const std::vector<std::uint8_t>* bulk = nullptr);
   bool behind() const { return behind_; }
   // No field yet, or behind(): the EDT should send a full field (services/planner/main.cc asks).
   bool needsFullField() const { return edt_seq_ == 0 || behind_; }
   std::uint64_t edtSeq() const { return edt_seq_; }
+  std::uint64_t edtEpoch() const { return edt_epoch_; }
   const edt::MultiresEdt& field() const { return *field_; }
   Status onOdometry(const msg::Odometry& message);
+  // A new reference, and the velocity limit: the goal's max_velocity_m_s, at most the configured one. A
+  // goal whose limit the planner refuses is rejected (counted), and the planner keeps the last one.
   Status onGoal(const msg::Goal& message);
   // A replanning tick at the odometry's time; nullopt before odometry and a goal have arrived (a
   // missing or stale field is the planner's business: it brakes).

@@ -1,6 +1,8 @@
 // Distance and gradient queries: trilinear interpolation within the owner level (docs/EDT.md).
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "scrollgrid/edt/multires_edt.h"
 
@@ -19,6 +21,35 @@ float MultiresEdt::cornerValue(int level, const Index3& cell) const {
 }
 
 double MultiresEdt::distanceAt(const Point3& p_m) const { return distanceAt(p_m, nullptr); }
+
+double MultiresEdt::lowerBoundAt(const Point3& p_m) const {
+  if (!p_m.allFinite()) return std::numeric_limits<double>::quiet_NaN();
+  const grid::Geometry& g = geometry_;
+  const int owner = g.ownerLevelOf(p_m);
+  const int coarsest = g.numLevels() - 1;
+  {
+    // Within a coarsest cell of the outer window's faces the stencil blends toward the truncation
+    // (corners outside the window): nothing is known there.
+    const double r = g.cellSizeM(coarsest);
+    const Eigen::Vector3d lo = g.offset(coarsest).cast<double>() * r;
+    const Eigen::Vector3d hi = (g.offset(coarsest) + g.dims()).cast<double>() * r;
+    if (owner < 0 || ((p_m - lo).array() < r).any() || ((hi - p_m).array() < r).any()) return 0.0;
+  }
+  const double d = distanceAt(p_m, nullptr);
+  int j = coarsest;
+  for (int l = owner; l < coarsest; ++l) {
+    const double r = g.cellSizeM(l);
+    const Eigen::Vector3d lo = g.offset(l).cast<double>() * r;
+    const Eigen::Vector3d hi = (g.offset(l) + g.dims()).cast<double>() * r;
+    if (((p_m.array() - d) >= lo.array()).all() && ((p_m.array() + d) <= hi.array()).all()) {
+      j = l;
+      break;
+    }
+  }
+  const double rq = g.cellSizeM(owner), rj = g.cellSizeM(j);
+  const double bound = 0.5 * std::sqrt(3.0) * (rq + rj + (j > 0 ? rj : 0.0));
+  return std::max(0.0, d - bound);
+}
 
 double MultiresEdt::distanceAt(const Point3& p_m, Eigen::Vector3d* gradient) const {
   const grid::Geometry& g = geometry_;

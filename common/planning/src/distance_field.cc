@@ -32,6 +32,12 @@ double CeilingField::distanceAt(const Eigen::Vector3d& p_m, Eigen::Vector3d* gra
   return d;
 }
 
+double CeilingField::lowerBoundAt(const Eigen::Vector3d& p_m) const {
+  double d = inner_->lowerBoundAt(p_m);
+  apply(p_m, &d, nullptr);
+  return d;
+}
+
 void CeilingField::distancesAt(std::span<const Eigen::Vector3d> points_m, std::span<double> distances_m,
                                std::span<Eigen::Vector3d> gradients) const {
   inner_->distancesAt(points_m, distances_m, gradients);

@@ -32,6 +32,16 @@ PlannerOptions GuidedOptions::defaultPlanner() {
   return p;
 }
 
+GuidedOptions GuidedOptions::safe() {
+  GuidedOptions o;
+  o.planner.safe_stop = true;
+  // The optimiser and the search keep the distance the stop check needs: its margin plus the lower
+  // bound's deduction in the finest level (docs/EDT.md, "Lower bound"), 0.26 m at 0.15 m cells.
+  o.planner.cost.collision_threshold_m = 0.8;
+  o.search.clearance_m = 0.75;
+  return o;
+}
+
 Status GuidedOptions::validate() const {
   if (Status s = planner.validate(); !s) return s;
   if (Status s = search.validate(); !s) return s;

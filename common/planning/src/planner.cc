@@ -29,6 +29,8 @@ const char* fallbackReasonName(FallbackReason reason) {
       return "invalid_state";
     case FallbackReason::kDynamicLimits:
       return "dynamic_limits";
+    case FallbackReason::kUnsafeStop:
+      return "unsafe_stop";
   }
   return "unknown";
 }
@@ -54,6 +56,8 @@ Status PlannerOptions::validate() const {
   if (!(brake_deceleration_m_s2 > 0.0) || !std::isfinite(brake_deceleration_m_s2))
     return Status::invalid("brake_deceleration_m_s2 must be > 0");
   if (!(reset_distance_m > 0.0)) return Status::invalid("reset_distance_m must be > 0");
+  if (!(stop_margin_m >= 0.0) || !std::isfinite(stop_margin_m))
+    return Status::invalid("stop_margin_m must be >= 0");
   return Status::ok();
 }
 
@@ -84,12 +88,70 @@ void RecedingHorizonPlanner::initialiseFrom(const VehicleState& state) {
   }
   window_ = UniformBspline(k, options_.dt_s, state.time_s, std::move(pts));
   initialised_ = true;
+  if (options_.safe_stop) {
+    stop_ = restingFreePoints(window_, options_.num_fixed);
+    std::copy(stop_.begin(), stop_.end(), window_.controlPoints().begin() + options_.num_fixed);
+  }
 }
 
 void RecedingHorizonPlanner::commitFirstFree(std::vector<Vector3>* committed) {
   committed->push_back(window_.controlPoint(options_.num_fixed));
   window_.pushBack(window_.controlPoints().back());
   window_.dropFront(1);
+}
+
+void RecedingHorizonPlanner::commitSafe(FallbackReason fallback, std::vector<Vector3> plan_stop,
+                                        std::vector<Vector3>* committed) {
+  const auto free_begin = window_.controlPoints().begin() + options_.num_fixed;
+  if (fallback != FallbackReason::kNone) std::copy(stop_.begin(), stop_.end(), free_begin);
+  commitFirstFree(committed);
+  // On a fallback the window's free points are the rest of the stop (at rest: the appended copy of its
+  // last point changes nothing); else the stop checked for the plan, which starts from the same points.
+  if (fallback != FallbackReason::kNone) {
+    stop_.assign(window_.controlPoints().begin() + options_.num_fixed, window_.controlPoints().end());
+  } else {
+    stop_ = std::move(plan_stop);
+  }
+}
+
+UniformBspline RecedingHorizonPlanner::flownOf(const UniformBspline& window, int num_fixed,
+                                               const std::vector<Vector3>& stop) {
+  std::vector<Vector3> pts(window.controlPoints().begin(), window.controlPoints().begin() + num_fixed);
+  pts.insert(pts.end(), stop.begin(), stop.end());
+  return UniformBspline(window.order(), window.dtS(), window.startTimeS(), std::move(pts));
+}
+
+RecedingHorizonPlanner::StopCheck RecedingHorizonPlanner::checkStop(const UniformBspline& flown,
+                                                                    const VehicleState& state,
+                                                                    const DistanceField& field) const {
+  const double from_s = state.time_s;
+  StopCheck out;
+  out.clearance_m = std::numeric_limits<double>::infinity();
+  bool seen = true, feasible = true;
+  const double t0 = std::clamp(from_s, flown.startTimeS(), flown.endTimeS());
+  const double span = flown.endTimeS() - t0;
+  const int n =
+      std::max(1, static_cast<int>(std::ceil(span / flown.dtS() * options_.check_samples_per_segment)));
+  const CostParams& c = options_.cost;
+  const double max_accel = options_.limit_tolerance * c.max_acceleration_m_s2;
+  constexpr double kStopEscapeToleranceM = 0.02;
+  const double start_clearance = field.lowerBoundAt(flown.evaluate(t0));
+  for (int i = 0; i <= n; ++i) {
+    const double t = t0 + span * i / n;
+    const Vector3 p = flown.evaluate(t);
+    const double d = field.lowerBoundAt(p);
+    out.clearance_m = std::isnan(d) ? -std::numeric_limits<double>::infinity() : std::min(out.clearance_m, d);
+    // Where the vehicle is, within its radius, is free whether the camera saw it or not.
+    seen = seen && ((p - state.position_m).norm() <= options_.min_clearance_m || field.seenFreeAt(p));
+    if (max_accel > 0.0) feasible = feasible && flown.evaluate(t, 2).norm() <= max_accel;
+  }
+  // A vehicle already inside the margin (a disturbance, or an obstacle mapped late) may move on along a
+  // stop that never comes closer than where it starts: otherwise it could never leave.
+  const double required = start_clearance > 0.0
+                              ? std::min(options_.stop_margin_m, start_clearance - kStopEscapeToleranceM)
+                              : options_.stop_margin_m;
+  out.clear = seen && feasible && out.clearance_m >= required;
+  return out;
 }
 
 bool RecedingHorizonPlanner::fieldIsStale(const DistanceField& field, double time_s) const {
@@ -133,7 +195,7 @@ Status RecedingHorizonPlanner::setLimitTolerance(double tolerance) {
 std::vector<Vector3> RecedingHorizonPlanner::checkedSamples(const std::vector<Vector3>& pts,
                                                             int derivative) const {
   const UniformBspline spline(options_.order, options_.dt_s, window_.startTimeS(), pts);
-  const int j1 = options_.num_fixed - options_.order + 1;
+  const int j1 = check_from_start_ ? 0 : options_.num_fixed - options_.order + 1;
   int j_end = spline.numSegments();
   if (options_.check_horizon_s > 0.0) {
     j_end =
@@ -172,9 +234,22 @@ double RecedingHorizonPlanner::checkedClearanceM(const std::vector<Vector3>& pts
 
 double RecedingHorizonPlanner::judgedClearanceM(const std::vector<double>& d) const {
   constexpr double kEscapeToleranceM = 0.02;  // interpolation noise of the field along a plan moving away
+  if (std::any_of(d.begin(), d.end(), [](double v) { return std::isnan(v); }))
+    return -std::numeric_limits<double>::infinity();
   const double least = lowest(d);
   const double m = options_.min_clearance_m;
-  if (d.front() < m && least >= d.front() - kEscapeToleranceM && d.back() >= m) return m;  // an escape
+  // An escape leaves the margin within kEscapeSegments (a start from rest is slow), never coming closer
+  // than where it starts, and then stays clear; a plan starting inside an obstacle is no escape.
+  constexpr int kEscapeSegments = 3;
+  if (d.front() > 0.0 && d.front() < m) {
+    const auto out = std::find_if(d.begin(), d.end(), [&](double v) { return v >= m; });
+    const bool leaves =
+        out != d.end() && out - d.begin() <= kEscapeSegments * options_.check_samples_per_segment;
+    const bool receding =
+        std::all_of(d.begin(), out, [&](double v) { return v >= d.front() - kEscapeToleranceM; });
+    const bool stays = std::all_of(out, d.end(), [&](double v) { return v >= m; });
+    if (leaves && receding && stays) return m;
+  }
   return least;
 }
 
@@ -232,11 +307,18 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
     initialiseFrom(state);
     out.reset = true;
   }
+  const std::vector<Vector3> no_stop;
   last_time_s_ = state.time_s;
   const double dt = options_.dt_s;
 
   // 1. Late tick: the vehicle has entered segments with free points; commit them as planned.
-  while (state.time_s >= window_.segmentStartS(1)) commitFirstFree(&out.committed_m);
+  while (state.time_s >= window_.segmentStartS(1)) {
+    if (options_.safe_stop) {
+      commitSafe(FallbackReason::kStaleField, no_stop, &out.committed_m);  // along the committed stop
+    } else {
+      commitFirstFree(&out.committed_m);
+    }
+  }
   // (An early tick's time precedes the window, whose start it cannot be compared with.)
   if (state_ok && state.time_s >= window_.startTimeS() &&
       (state.position_m - window_.evaluate(state.time_s)).norm() > options_.reset_distance_m) {
@@ -244,6 +326,7 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
     out.reset = true;
     out.committed_m.clear();
   }
+  check_from_start_ = out.reset;
   if (out.reset) {
     out.reset_start_time_s = window_.startTimeS();
     out.committed_m.assign(window_.controlPoints().begin(),
@@ -277,9 +360,21 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
       out.candidates += candidates;
     }
   }
+  // 4 (safe_stop). The stop that would follow the plan's next point is checked before it is committed.
+  const bool commit_now = state.time_s >= window_.startTimeS() - 0.5 * dt;
+  std::vector<Vector3> plan_stop;
+  if (options_.safe_stop && reason == FallbackReason::kNone && commit_now) {
+    UniformBspline next = window_;
+    next.pushBack(next.controlPoints().back());
+    next.dropFront(1);
+    plan_stop = restingFreePoints(next, options_.num_fixed);
+    if (!checkStop(flownOf(next, options_.num_fixed, plan_stop), state, seen).clear)
+      reason = FallbackReason::kUnsafeStop;
+  }
   if (reason != FallbackReason::kNone) {
     const std::vector<Vector3> brake =
-        brakingFreePoints(window_, options_.num_fixed, options_.brake_deceleration_m_s2);
+        options_.safe_stop ? stop_
+                           : brakingFreePoints(window_, options_.num_fixed, options_.brake_deceleration_m_s2);
     std::copy(brake.begin(), brake.end(), window_.controlPoints().begin() + options_.num_fixed);
     const std::vector<double> x = currentFree();
     out.cost = CostBreakdown{};
@@ -291,10 +386,24 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
   cost_.setField(nullptr);  // the field is only borrowed for the tick
 
   // 4. Commit the first free point, unless the tick is more than dt/2 early.
-  if (state.time_s >= window_.startTimeS() - 0.5 * dt) commitFirstFree(&out.committed_m);
+  if (commit_now) {
+    if (options_.safe_stop) {
+      commitSafe(reason, std::move(plan_stop), &out.committed_m);
+    } else {
+      commitFirstFree(&out.committed_m);
+    }
+  }
   out.window = window_;
-  out.flown = UniformBspline(window_.order(), window_.dtS(), window_.startTimeS(),
-                             {window_.controlPoints().begin(), window_.controlPoints().begin() + options_.num_fixed});
+  if (options_.safe_stop) {
+    out.flown = flownOf(window_, options_.num_fixed, stop_);
+    const StopCheck stop = checkStop(out.flown, state, seen);
+    out.stop_clear = stop.clear;
+    out.stop_clearance_m = stop.clearance_m;
+  } else {
+    out.flown = UniformBspline(
+        window_.order(), window_.dtS(), window_.startTimeS(),
+        {window_.controlPoints().begin(), window_.controlPoints().begin() + options_.num_fixed});
+  }
   out.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return out;
 }

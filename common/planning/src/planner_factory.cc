@@ -19,15 +19,15 @@ Result<std::unique_ptr<Planner>> makePlanner(const std::string& name, double max
     if (!p) return p.status();
     return std::unique_ptr<Planner>(std::make_unique<EwokPlanner>(std::move(p).value()));
   }
-  if (name == "guided") {
-    GuidedOptions o;
+  if (name == "guided" || name == "safe") {
+    GuidedOptions o = name == "safe" ? GuidedOptions::safe() : GuidedOptions{};
     o.planner.cost.max_velocity_m_s = max_velocity_m_s;
     if (deterministic) o.time_budget_s = 1e3;  // never binds: the evaluation caps decide
     Result<GuidedPlanner> p = GuidedPlanner::create(o);
     if (!p) return p.status();
     return std::unique_ptr<Planner>(std::make_unique<GuidedPlanner>(std::move(p).value()));
   }
-  return Status::invalid("unknown planner '" + name + "' (ewok, guided)");
+  return Status::invalid("unknown planner '" + name + "' (ewok, guided, safe)");
 }
 
 }  // namespace scrollgrid::planning

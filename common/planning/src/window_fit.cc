@@ -93,4 +93,10 @@ std::vector<Vector3> brakingFreePoints(const UniformBspline& window, int num_fix
   return fitFreePoints(window, num_fixed, target, kBrakeJerkWeight, true);
 }
 
+std::vector<Vector3> restingFreePoints(const UniformBspline& window, int num_fixed) {
+  SCROLLGRID_CHECK(num_fixed >= 1 && num_fixed < window.numControlPoints(),
+                   "restingFreePoints: needs a fixed and a free point");
+  return std::vector<Vector3>(window.numControlPoints() - num_fixed, window.controlPoint(num_fixed - 1));
+}
+
 }  // namespace scrollgrid::planning

@@ -1,11 +1,16 @@
 // Distance and gradient queries: finite differences, analytic scenes, level boundaries, outside.
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <limits>
+#include <random>
 
 #include <gtest/gtest.h>
 
 #include "edt_test_util.h"
+#include "support/edt_reference.h"
+#include "support/random.h"
 
 namespace scrollgrid::edt {
 namespace {
@@ -231,6 +236,76 @@ TEST(EdtQuery, InterpolatesCellValuesAtCentres) {
     if (g.ownerLevelOf(c) != l) return;  // a partly covered cell's centre is owned by the finer level
     ASSERT_NEAR(sut.distanceAt(c), sut.distanceM(l, v), 1e-6) << "level " << l << " " << testing::describe(v);
   });
+}
+
+}  // namespace
+}  // namespace scrollgrid::edt
+
+namespace scrollgrid::edt {
+namespace {
+
+using testing::fillRandom;
+
+// The distance from p to the nearest occupied cell's volume (its box), brute force over every active cell.
+double distanceToOccupiedBoxes(const occupancy::OccupancyGrid& grid, const Point3& p, double limit_m) {
+  const grid::Geometry& g = grid.geometry();
+  double best = limit_m;
+  test::forEachActiveCell(g, [&](int l, const Index3& v) {
+    if (grid.state(l, v) != occupancy::CellState::kOccupied) return;
+    const Point3 c = g.cellCentreM(l, v);
+    const double h = 0.5 * g.cellSizeM(l);
+    const Eigen::Vector3d out = ((p - c).cwiseAbs().array() - h).max(0.0).matrix();
+    best = std::min(best, out.norm());
+  });
+  return best;
+}
+
+// DistanceField::lowerBoundAt's promise for the planner's safety check: never above the true distance to
+// the occupied volume, on random multiresolution grids (L = 1..3, both partial-offset parities) and
+// random points in them; and not far below it where the nearest obstacle lies in the finest level.
+TEST(EdtQuery, LowerBoundNeverExceedsTheDistanceToOccupiedVolumes) {
+  auto rng = test::seededRng(23);
+  std::uniform_int_distribution<int> c(-40, 40);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const double densities[] = {0.002, 0.01, 0.03, 0.1};
+  double worst_gap_fine = 0.0;
+  long long points = 0;
+  for (int levels = 1; levels <= 3; ++levels) {
+    for (int rep = 0; rep < 8; ++rep) {
+      Index3 c0(c(rng), c(rng), c(rng));
+      if (rep % 2 == 0) c0 = Index3(c0.x() | 1, c0.y() | 2, c0.z() & ~1);
+      occupancy::OccupancyGrid grid = makeGrid(Index3(16, 16, 8), levels, 0.15, c0);
+      fillRandom(&grid, densities[rep % 4], 0.1, rng);
+      EdtOptions opt;
+      opt.truncation_m = 1.0;
+      MultiresEdt edt = makeEdt(grid, opt);
+      ASSERT_TRUE(edt.computeBatch(grid).isOk());
+      const grid::Geometry& g = grid.geometry();
+      const int outer = levels - 1;
+      const double r = g.cellSizeM(outer);
+      const Eigen::Vector3d lo = g.offset(outer).cast<double>() * r;
+      const Eigen::Vector3d span = g.dims().cast<double>() * r;
+      for (int i = 0; i < 400; ++i) {
+        const Point3 p = lo + Eigen::Vector3d(unit(rng), unit(rng), unit(rng)).cwiseProduct(span);
+        const double truth = distanceToOccupiedBoxes(grid, p, 1e9);
+        const double bound = edt.lowerBoundAt(p);
+        ++points;
+        EXPECT_LE(bound, truth + 1e-9) << "L=" << levels << " p " << p.transpose() << " truth " << truth;
+        if (levels == 1 && bound > 0.0 && truth < 0.7)
+          worst_gap_fine = std::max(worst_gap_fine, truth - bound);
+      }
+    }
+  }
+  std::printf("lower bound: %lld points, largest gap below the truth (one level, near obstacles) %.3f m\n",
+              points, worst_gap_fine);
+  EXPECT_LE(worst_gap_fine, 2.0 * std::sqrt(3.0) * 0.15);
+}
+
+TEST(EdtQuery, LowerBoundOfANonFinitePointIsNaN) {
+  occupancy::OccupancyGrid grid = makeGrid(Index3(8, 8, 8), 2, 0.15, Index3::Zero());
+  MultiresEdt edt = makeEdt(grid);
+  ASSERT_TRUE(edt.computeBatch(grid).isOk());
+  EXPECT_TRUE(std::isnan(edt.lowerBoundAt(Point3(std::numeric_limits<double>::quiet_NaN(), 0, 0))));
 }
 
 }  // namespace

@@ -108,6 +108,13 @@ class MultiresEdt {
   // truncation distance (gradient zero) outside the outer window.
   double distanceAt(const Point3& p_m) const;
   double distanceAt(const Point3& p_m, Eigen::Vector3d* gradient) const;
+  // A lower bound of the distance from p to the volume of the nearest occupied cell (the planner's safety
+  // check, docs/EDT.md "Lower bound"): distanceAt less sqrt(3)/2 (r_q + r_j + [j > 0] r_j), where r_q is
+  // the cell of p's owner level (interpolation), j the finest level whose window holds the whole box of
+  // half-width distanceAt(p) around p (the nearest obstacle's cell: its half-diagonal, and the
+  // multiresolution error, zero when it lies in the finest level). Not below 0; 0 within a coarsest cell of
+  // the outer window's faces and outside it (unknown); NaN for a non-finite p.
+  double lowerBoundAt(const Point3& p_m) const;
   // Batch form; gradients may be empty (not computed), else the same size as points.
   void distancesAt(std::span<const Point3> points_m, std::span<double> distances_m,
                    std::span<Eigen::Vector3d> gradients) const;

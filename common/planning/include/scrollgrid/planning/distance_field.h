@@ -26,6 +26,13 @@ class DistanceField {
                            std::span<Eigen::Vector3d> gradients) const;
   // The saturation distance (the EDT's truncation), metres.
   virtual double truncationM() const = 0;
+  // The safety check's reading (docs/PLANNING.md, "Safe stop"): a lower bound of the distance from p to
+  // the volume of the nearest mapped obstacle, i.e. the distance less what the field may over-estimate
+  // there. The default trusts distanceAt (an exact analytic field).
+  virtual double lowerBoundAt(const Eigen::Vector3d& p_m) const { return distanceAt(p_m, nullptr); }
+  // Whether the map has seen p free (neither unknown nor occupied). The default, for a field that does
+  // not know its unknown space (an analytic scene), is true.
+  virtual bool seenFreeAt(const Eigen::Vector3d& /*p_m*/) const { return true; }
   // Acquisition stamp, in seconds on the planner's clock, of the newest sensor data the field reflects;
   // kUnknownStamp (NaN) when the field does not know. The planner treats old or unknown stamps as stale.
   virtual double stampS() const { return kUnknownStamp; }
@@ -40,6 +47,8 @@ class CeilingField final : public DistanceField {
   double distanceAt(const Eigen::Vector3d& p_m, Eigen::Vector3d* gradient) const override;
   void distancesAt(std::span<const Eigen::Vector3d> points_m, std::span<double> distances_m,
                    std::span<Eigen::Vector3d> gradients) const override;
+  double lowerBoundAt(const Eigen::Vector3d& p_m) const override;
+  bool seenFreeAt(const Eigen::Vector3d& p_m) const override { return inner_->seenFreeAt(p_m); }
   double truncationM() const override { return inner_->truncationM(); }
   double stampS() const override { return inner_->stampS(); }
 

@@ -12,6 +12,7 @@
 // a tick late rather than planless. The warm start is kept unless another candidate is cheaper by
 // switch_margin (no flip-flopping between equivalent detours).
 // Defaults that differ from the faithful planner: endpoint timing kProgress and cost span kAllFree.
+// GuidedOptions::safe() adds the safe stop (PlannerOptions::safe_stop): the planner "safe".
 
 #include <cstdint>
 #include <memory>
@@ -37,6 +38,8 @@ struct GuidedOptions {
   std::uint64_t seed = 1;
 
   static PlannerOptions defaultPlanner();
+  // The safe stop, with the optimiser's and the search's clearances raised to what its check needs.
+  static GuidedOptions safe();
   Status validate() const;
 };
 
@@ -51,7 +54,7 @@ class GuidedPlanner final : public RecedingHorizonPlanner {
  public:
   static Result<GuidedPlanner> create(const GuidedOptions& options = {});
 
-  std::string_view name() const override { return "guided"; }
+  std::string_view name() const override { return options_.safe_stop ? "safe" : "guided"; }
   std::unique_ptr<Planner> clone() const override { return std::make_unique<GuidedPlanner>(*this); }
   const GuidedStats& stats() const { return stats_; }
   const GuidedOptions& guidedOptions() const { return guided_; }

@@ -13,6 +13,11 @@
 //      brakes to a stop along the current trajectory instead (fallback, with its reason);
 //   4. commits the first free point (it becomes fixed and is sent to the controller) and appends a copy
 //      of the last point, as ewok does. A tick more than dt/2 early only replans.
+// With safe_stop (docs/PLANNING.md, "Safe stop") the controller flies the fixed points followed by a stop
+// to rest, never the plan itself: a plan's first free point is committed only when the stop that then
+// follows it is dynamically feasible and keeps stop_margin_m (a lower bound of the distance,
+// DistanceField::lowerBoundAt) in space the map has seen free; otherwise (and on every fallback) the
+// vehicle goes on along the stop committed before, one point per commit.
 
 #include <chrono>
 #include <cstddef>
@@ -45,9 +50,10 @@ enum class FallbackReason : std::uint8_t {
   kCollision,        // the optimised plan comes closer than min_clearance_m to an obstacle
   kInvalidState,     // non-finite position or velocity
   kDynamicLimits,    // the optimised plan exceeds limit_tolerance times the velocity or acceleration limit
+  kUnsafeStop,       // safe_stop: the stop after the plan's next point is not clear in seen-free space
 };
-inline constexpr std::size_t kNumFallbackReasons = 6;  // counters indexed by FallbackReason
-static_assert(static_cast<std::size_t>(FallbackReason::kDynamicLimits) + 1 == kNumFallbackReasons);
+inline constexpr std::size_t kNumFallbackReasons = 7;  // counters indexed by FallbackReason
+static_assert(static_cast<std::size_t>(FallbackReason::kUnsafeStop) + 1 == kNumFallbackReasons);
 const char* fallbackReasonName(FallbackReason reason);
 
 // Where the endpoint term's reference sample is taken.
@@ -82,6 +88,11 @@ struct PlannerOptions {
   double ceiling_above_target_m = 0.0;
   double brake_deceleration_m_s2 = 3.0;
   double reset_distance_m = 1.0;  // re-initialise when the state is this far from the plan
+  // Safe by construction (see the file comment). stop_margin_m: the robot radius plus the controller's
+  // tracking error (docs/FLIGHT.md, "Tracking"). The stop's peak acceleration may not exceed
+  // limit_tolerance times the cost's acceleration limit (when both are set).
+  bool safe_stop = false;
+  double stop_margin_m = 0.5;
 
   // REFERENCE.md's planner: order 6, dt 0.5 s, 13 points (6 fixed), ewok's weights, LD_MMA xtol 1e-4.
   static PlannerOptions ewok() { return PlannerOptions{}; }
@@ -110,6 +121,11 @@ struct TickReport {
   double planned_peak_speed_m_s = 0.0;   // of the optimised plan over the checked span (0 without one)
   double solve_time_s = 0.0;
   bool retried_for_limits = false;  // refused for its limits, optimised again towards the progress target
+  // safe_stop: the lowest lower-bound distance along the stop now committed (from the tick's time to rest),
+  // and whether that stop is clear (stop_margin_m, seen free, feasible) in this tick's map. A stop
+  // committed earlier can cease to be clear when the map changes; nothing better is then committed.
+  double stop_clearance_m = 0.0;
+  bool stop_clear = true;
 
   bool braking() const { return fallback != FallbackReason::kNone; }
 };
@@ -177,8 +193,22 @@ class RecedingHorizonPlanner : public Planner {
   std::vector<double> checkedDistancesM(const std::vector<Vector3>& pts, const DistanceField& field) const;
   // Whether braking along the current window (the fallback) keeps min_clearance_m over the checked span.
   bool brakingIsClear(const DistanceField& field) const;
+  // safe_stop: the spline the controller flies when window has these free points as its stop: its fixed
+  // points, then stop.
+  static UniformBspline flownOf(const UniformBspline& window, int num_fixed,
+                                const std::vector<Vector3>& stop);
+  struct StopCheck {
+    bool clear = false;
+    double clearance_m = 0.0;  // lowest DistanceField::lowerBoundAt from from_s on
+  };
+  // Whether flown, from the state's time to its end, keeps stop_margin_m in seen-free space (or within
+  // min_clearance_m of the vehicle, which is there) and within the acceleration limit (see
+  // PlannerOptions::safe_stop). NaN distances fail.
+  StopCheck checkStop(const UniformBspline& flown, const VehicleState& state,
+                      const DistanceField& field) const;
   // Samples of the checked span of the window with control points pts: from the first free segment to
   // the window's end or check_horizon_s, check_samples_per_segment per segment, of the given derivative.
+  // After a reset the span starts at segment 0 (the re-initialised segment is flown unchecked otherwise).
   std::vector<Vector3> checkedSamples(const std::vector<Vector3>& pts, int derivative) const;
   // Peak speed and acceleration over the checked span of the window with control points pts, and whether
   // they exceed limit_tolerance times the cost's limits (the dynamic-limit check).
@@ -205,8 +235,14 @@ class RecedingHorizonPlanner : public Planner {
   // Optimises (solve) and applies the safety checks; a plan that passes them replaces the free points.
   FallbackReason optimiseAndJudge(const SolveInput& in, TickReport* out);
 
+  // safe_stop: commits the first free point (the plan's, or the stop's on a fallback) and keeps stop_
+  // in step; plan_stop is the stop checked for the plan (used when fallback is kNone).
+  void commitSafe(FallbackReason fallback, std::vector<Vector3> plan_stop, std::vector<Vector3>* committed);
+
   bool initialised_ = false;
+  bool check_from_start_ = false;  // this tick reset the window: its checks start at segment 0
   double last_time_s_ = 0.0;
+  std::vector<Vector3> stop_;  // safe_stop: the committed stop, aligned with the window's free points
 };
 
 }  // namespace scrollgrid::planning

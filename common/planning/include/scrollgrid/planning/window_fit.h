@@ -28,4 +28,9 @@ std::vector<Vector3> fitFreePoints(const UniformBspline& window, int num_fixed,
 // manoeuvre starts exactly from the state the vehicle will have there.
 std::vector<Vector3> brakingFreePoints(const UniformBspline& window, int num_fixed, double deceleration_m_s2);
 
+// The safe stop's free points (PlannerOptions::safe_stop): every free point at the last fixed one, so the
+// spline comes to rest there at the window's end: the shortest stop the fixed points allow, whatever
+// path the free points held (a braking fit along a plan started from near rest would follow the plan).
+std::vector<Vector3> restingFreePoints(const UniformBspline& window, int num_fixed);
+
 }  // namespace scrollgrid::planning

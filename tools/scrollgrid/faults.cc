@@ -192,7 +192,7 @@ void addFaultsCommand(CLI::App& app, std::function<int()>* run) {
   addTreesOption(cmd, &o->trees);
   cmd->add_option("--side", o->side_m, "Forest side (m)")->check(CLI::Range(10.0, 100.0));
   cmd->add_option("--density", o->density, "Trees per m^2")->check(CLI::Range(0.0, 0.2));
-  cmd->add_option("--planner", o->planner, "ewok | guided");
+  cmd->add_option("--planner", o->planner, "ewok | guided | safe");
   cmd->add_option("--links", o->links, "Links to fault, one at a time")->delimiter(',');
   cmd->add_option("--modes", o->modes, "dropNN (NN %), burstN (bursts of N) or none")->delimiter(',');
   cmd->add_option("--from", o->from_s, "Faults start (s of flight)");

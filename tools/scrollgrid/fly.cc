@@ -232,7 +232,7 @@ void addFlyCommand(CLI::App& app, std::function<int()>* run) {
   cmd->add_option("--map", c.map,
                   "Map spec: uniform64 | uniform256 | multires64L3 | multires64x32L3 [@cell_m]")
       ->capture_default_str();
-  cmd->add_option("--planner", c.planner, "ewok | guided")->capture_default_str();
+  cmd->add_option("--planner", c.planner, "ewok | guided | safe")->capture_default_str();
   cmd->add_option("--velocity", c.max_velocity_m_s, "Maximum velocity, m/s")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 20.0));

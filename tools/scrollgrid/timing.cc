@@ -96,7 +96,7 @@ void addTimingCommand(CLI::App& app, std::function<int()>* run) {
   cmd->add_option("--velocity", c.max_velocity_m_s, "Maximum velocity, m/s")
       ->capture_default_str()
       ->check(CLI::Range(0.1, 20.0));
-  cmd->add_option("--planner", c.planner, "ewok | guided")->capture_default_str();
+  cmd->add_option("--planner", c.planner, "ewok | guided | safe")->capture_default_str();
   cmd->add_option("--camera", o.camera, "sgbm | noisy | ideal")->capture_default_str();
   cmd->callback([run] { *run = [] { return runTiming(o); }; });
 }

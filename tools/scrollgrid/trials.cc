@@ -151,7 +151,7 @@ void addTrialsCommand(CLI::App& app, std::function<int()>* run) {
                   "--trials lines across each")
       ->delimiter(',');
   cmd->add_option("--camera", o.camera, "sgbm | noisy | ideal")->capture_default_str();
-  cmd->add_option("--planner", c.flight.planner, "ewok | guided")->capture_default_str();
+  cmd->add_option("--planner", c.flight.planner, "ewok | guided | safe")->capture_default_str();
   cmd->add_option("--jobs", c.jobs, "Flights run in parallel")
       ->capture_default_str()
       ->check(CLI::Range(1, 256));

@@ -65,6 +65,13 @@ float CorridorSearch::distanceOf(const DistanceField& field, int index) {
 }
 
 bool CorridorSearch::blocked(const DistanceField& field, int index) {
+  if (!avoid_m_.empty()) {
+    const Eigen::Vector3d p = positionOf(index);
+    if ((p - start_m_).norm() > kStartRelaxRadiusM) {
+      for (const Eigen::Vector3d& a : avoid_m_)
+        if ((p - a).norm() < avoid_radius_m_) return true;
+    }
+  }
   const double d = distanceOf(field, index);
   if (d >= options_.clearance_m) return false;
   // Near the start, allow what does not get closer than the start already is.

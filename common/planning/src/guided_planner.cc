@@ -39,7 +39,27 @@ GuidedOptions GuidedOptions::safe() {
   // bound's deduction in the finest level (docs/EDT.md, "Lower bound"), 0.26 m at 0.15 m cells.
   o.planner.cost.collision_threshold_m = 0.8;
   o.search.clearance_m = 0.75;
+  o.route_range_m = 12.0;
   return o;
+}
+
+void GuidedPlanner::watchProgress(const Eigen::Vector3d& position_m, const Eigen::Vector3d& goal_m,
+                                  double time_s) {
+  constexpr std::size_t kMaxAvoid = 40;
+  const double dist = (position_m - goal_m).norm();
+  if (std::isnan(last_progress_s_) || dist < best_goal_distance_m_ - guided_.stall_progress_m) {
+    best_goal_distance_m_ = dist;
+    last_progress_s_ = time_s;
+    avoid_m_.clear();
+    return;
+  }
+  if (time_s - last_progress_s_ < guided_.stall_time_s || last_corridor_.size() < 2) return;
+  for (const double s : {2.0, 3.0, 4.0, 5.0}) {
+    if (avoid_m_.size() < kMaxAvoid) avoid_m_.push_back(pointAlong(last_corridor_, s));
+  }
+  best_goal_distance_m_ = dist;
+  last_progress_s_ = time_s;
+  ++stats_.route_switches;
 }
 
 Status GuidedOptions::validate() const {
@@ -54,6 +74,10 @@ Status GuidedOptions::validate() const {
     return Status::invalid("switch_margin must be in [0, 1)");
   if (!(fit_jerk_weight >= 0.0)) return Status::invalid("fit_jerk_weight must be >= 0");
   if (!(wide_search_factor >= 1.0)) return Status::invalid("wide_search_factor must be >= 1");
+  if (!(route_range_m >= 0.0) || !std::isfinite(route_range_m))
+    return Status::invalid("route_range_m must be >= 0");
+  if (!(stall_time_s > 0.0) || !(stall_progress_m >= 0.0) || !(avoid_radius_m >= 0.0))
+    return Status::invalid("stall_time_s must be > 0, stall_progress_m and avoid_radius_m >= 0");
   return Status::ok();
 }
 
@@ -117,7 +141,16 @@ RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
   const bool warm_clear_before = checkedClearanceM(cost_.windowPoints(warm.data()), in.field) >= min_clear;
   if (guided_.always_search || !warm_clear_before) {
     const Eigen::Vector3d start = window_.evaluate(t1);
-    const Eigen::Vector3d goal = cost_.endpointTarget().position_m;
+    Eigen::Vector3d goal = cost_.endpointTarget().position_m;
+    const bool route = guided_.route_range_m > 0.0;
+    if (route) {
+      watchProgress(start, in.reference.goalM(), in.time_s);
+      search_.setAvoid(avoid_m_, guided_.avoid_radius_m);
+      const Eigen::Vector3d to_goal = in.reference.goalM() - start;
+      const double n = to_goal.norm();
+      goal = n > guided_.route_range_m ? Eigen::Vector3d(start + to_goal * (guided_.route_range_m / n))
+                                       : in.reference.goalM();
+    }
     // Bounded by max_expansions, and by the budget on an overloaded machine.
     const Clock::time_point search_deadline = deadline;
     SearchResult sr = search_.search(in.field, start, goal, search_deadline);
@@ -131,6 +164,17 @@ RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
     ++stats_.searches;
     stats_.searches_found += sr.found;
     last_corridor_ = sr.path_m;
+    if (route && sr.path_m.size() >= 2) {
+      // The endpoint target follows the route one horizon ahead.
+      const double speed = in.reference.speedMS();
+      const double s_end = speed * (window_.endTimeS() - t1), len = polylineLengthM(sr.path_m);
+      ReferenceSample target;
+      target.position_m = pointAlong(sr.path_m, s_end);
+      const Eigen::Vector3d ahead = pointAlong(sr.path_m, s_end + 0.2) - pointAlong(sr.path_m, s_end - 0.2);
+      const bool at_goal = s_end >= len && (sr.path_m.back() - in.reference.goalM()).norm() < 0.5;
+      if (!at_goal && ahead.norm() > 1e-9) target.velocity_m_s = ahead.normalized() * speed;
+      cost_.setEndpointTarget(target);
+    }
     if (sr.path_m.size() >= 2) {
       const double speed = in.reference.speedMS();
       const std::vector<Eigen::Vector3d>& path = sr.path_m;

@@ -207,9 +207,7 @@ TEST(SafeStop, ALateTickCommitsTheStopsPoints) {
     EXPECT_LT((late.value().committed_m[i] - flown.controlPoint(6 + i)).norm(), 1e-15);
 }
 
-// Open: the search's box around the line and the window's endpoint target leave the vehicle in front of
-// the wall's middle (it stops there safely, but does not find the way round).
-TEST(SafeStop, DISABLED_AWallAcrossTheLineIsFlownAround) {
+TEST(SafeStop, AWallAcrossTheLineIsFlownAround) {
   // 8 m wide, 4 m high: around one side.
   const test::AnalyticField wall = withGround(test::makeWall(8.0, 1.0, -4.0, 4.0, 4.0));
   test::AnalyticField field = wall;
@@ -230,16 +228,17 @@ TEST(SafeStop, ACrownAboveTheLineIsFlownAround) {
   EXPECT_EQ(run.unclear_stops, 0);
 }
 
-TEST(SafeStop, ADeadEndIsStoppedInWithoutCollision) {
+// A route round the outside of the U is found.
+TEST(SafeStop, ADeadEndIsLeftAndFlownAround) {
   // A U open towards the start: its back wall at x = 9 m, sides at y = +-1.5 m from x = 4 m.
   test::AnalyticField u = withGround(test::makeWall(9.0, 1.0, -2.5, 2.5, 4.0));
   u.addBox(test::Box{Vector3(4.0, 1.5, -1.0), Vector3(10.0, 2.5, 4.0)});
   u.addBox(test::Box{Vector3(4.0, -2.5, -1.0), Vector3(10.0, -1.5, 4.0)});
   test::AnalyticField field = u;
   const SafeRun run = flySafe(u, field, Vector3(18, 0, 1), 1.5, 40.0);
+  EXPECT_TRUE(run.reached);
   EXPECT_FALSE(run.collided) << run.min_true_clearance_m;
   EXPECT_EQ(run.unclear_stops, 0);
-  std::printf("[ dead end ] reached the goal: %s\n", run.reached ? "yes" : "no");
 }
 
 TEST(SafeStop, NeverCollidesInForests) {

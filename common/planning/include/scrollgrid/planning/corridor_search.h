@@ -51,6 +51,12 @@ class CorridorSearch {
 
   // The search stops (found = false, path to the nearest node so far) at max_expansions or the deadline.
   // margin_scale widens the horizontal margin for this search.
+  // Nodes within radius_m of these points are blocked too (beyond the start's own neighbourhood) until
+  // the next call: the guided planner's way to ask for a route distinct from a stalled one.
+  void setAvoid(std::vector<Eigen::Vector3d> points_m, double radius_m) {
+    avoid_m_ = std::move(points_m);
+    avoid_radius_m_ = radius_m;
+  }
   SearchResult search(
       const DistanceField& field, const Eigen::Vector3d& start_m, const Eigen::Vector3d& goal_m,
       std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max(),
@@ -81,6 +87,8 @@ class CorridorSearch {
   std::vector<std::uint8_t> closed_;
   std::vector<std::pair<float, std::int32_t>> heap_;
   std::vector<Eigen::Vector3i> goal_offsets_;  // lattice offsets within 2 m, nearest first
+  std::vector<Eigen::Vector3d> avoid_m_;
+  double avoid_radius_m_ = 0.0;
 };
 
 // The point at arc length s along a polyline (clamped to its ends).

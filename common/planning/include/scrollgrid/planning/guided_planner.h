@@ -15,6 +15,7 @@
 // GuidedOptions::safe() adds the safe stop (PlannerOptions::safe_stop): the planner "safe".
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string_view>
@@ -35,6 +36,16 @@ struct GuidedOptions {
   double restart_offset_m = 1.5;  // lateral shift of a restart, uniform in [-offset, offset]
   double switch_margin = 0.1;     // relative cost advantage needed to leave the warm start
   double fit_jerk_weight = 1e-3;  // regularisation of the corridor fit
+  // Route guidance (docs/PLANNING.md, "Route guidance"), on when route_range_m > 0: the corridor is
+  // searched towards the mission's goal, at most route_range_m away, rather than to the window's
+  // endpoint target, and the endpoint target is then the route's point one horizon ahead at the
+  // reference speed. When the distance to the goal has not shrunk by stall_progress_m for stall_time_s,
+  // the stretch of the route 2-5 m ahead is avoided by the following searches (a topologically distinct
+  // route) until progress resumes.
+  double route_range_m = 0.0;
+  double stall_time_s = 4.0;
+  double stall_progress_m = 1.0;
+  double avoid_radius_m = 1.0;
   std::uint64_t seed = 1;
 
   static PlannerOptions defaultPlanner();
@@ -48,6 +59,7 @@ struct GuidedStats {
   int searches_found = 0;  // the corridor reached the endpoint target (or its free substitute)
   int search_wins = 0;     // ticks whose plan came from the corridor
   int restart_wins = 0;    // ticks whose plan came from a random restart
+  int route_switches = 0;  // route guidance: stalled routes replaced
 };
 
 class GuidedPlanner final : public RecedingHorizonPlanner {
@@ -70,6 +82,12 @@ class GuidedPlanner final : public RecedingHorizonPlanner {
   std::mt19937_64 rng_;
   GuidedStats stats_;
   std::vector<Eigen::Vector3d> last_corridor_;
+  // Route guidance: progress towards the goal, and the stretches of stalled routes to avoid.
+  double best_goal_distance_m_ = std::numeric_limits<double>::infinity();
+  double last_progress_s_ = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Eigen::Vector3d> avoid_m_;
+  // Updates the progress and, on a stall, the points to avoid.
+  void watchProgress(const Eigen::Vector3d& position_m, const Eigen::Vector3d& goal_m, double time_s);
 };
 
 }  // namespace scrollgrid::planning

@@ -83,7 +83,7 @@ TEST_P(FaultedFlight, KeepsFlyingAndIsInSyncOneKeyframePeriodAfterTheFaults) {
   RecordProperty("outcome", std::string(sim::toString(r.outcome)));
   RecordProperty("fallback_ticks", static_cast<int>(r.fallback_ticks));
   EXPECT_TRUE(checked) << "the flight ended before the check";
-  EXPECT_NE(r.outcome, sim::RunOutcome::kCollision) << describe(r);
+  EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess) << describe(r);
   EXPECT_GT(r.injected.at(link).dropped, 0u);
   if (std::string(link) == "map_delta") {
     EXPECT_FALSE(r.resync_s.empty());  // gaps were noticed and ended by keyframes
@@ -99,7 +99,7 @@ INSTANTIATE_TEST_SUITE_P(Links, FaultedFlight,
 
 // A planner swap (the supervisor stops one planner process and starts another) while deltas and EDT
 // updates are being dropped: the new planner has no field until the EDT sends it a full one, and the
-// vehicle does not collide.
+// vehicle reaches the goal.
 TEST(FaultedFlight, PlannerSwapUnderFaultsKeepsTheVehicleSafe) {
   ChainConfig c = smallChain(0.03, 2);
   c.planner.planner = "ewok";
@@ -119,7 +119,7 @@ TEST(FaultedFlight, PlannerSwapUnderFaultsKeepsTheVehicleSafe) {
   }
   const ChainReport& r = p.report();
   std::printf("[ flight   ] swap       faults   %s\n", describe(r).c_str());
-  EXPECT_NE(r.outcome, sim::RunOutcome::kCollision) << describe(r);
+  EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess) << describe(r);
   EXPECT_GT(r.full_field_requests, 0u);
   EXPECT_EQ(p.planner().planner().name(), "guided");
   // The new planner started from a full field (asked for on its first tick), then followed patches.

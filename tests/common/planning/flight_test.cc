@@ -86,9 +86,8 @@ TEST_P(FlightTest, NeverCollidesInForests) {
       "m\n",
       guided ? "guided" : "ewok", success, kSeeds, stuck, collided, fallbacks, min_clear);
   EXPECT_EQ(collided, 0);
-  if (guided) {
-    EXPECT_GE(success, kSeeds - 2);
-  }
+  // Neither hovering nor resetting passes: the flights are expected to arrive (ewok 27, guided 30 of 30).
+  EXPECT_GE(success, guided ? kSeeds - 2 : kSeeds - 5);
 }
 
 TEST_P(FlightTest, NeverCollidesWithTheUniform64MapExtent) {

@@ -246,6 +246,7 @@ void addFlyCommand(CLI::App& app, std::function<int()>* run) {
                   "or an OctoMap (.bt)");
   cmd->add_option("--mission-seed", c.mission.seed, "Seed of the start-goal line")->capture_default_str();
   cmd->add_option("--camera", o.camera, "sgbm | noisy | ideal")->capture_default_str();
+  cmd->add_option("--camera-seed", c.camera.seed, "Seed of the camera's noise")->capture_default_str();
   cmd->add_option("--camera-rate", c.camera_rate_hz, "Camera and mapping rate, Hz")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 200.0));

@@ -35,10 +35,14 @@ PlannerOptions GuidedOptions::defaultPlanner() {
 GuidedOptions GuidedOptions::safe() {
   GuidedOptions o;
   o.planner.safe_stop = true;
-  // The optimiser and the search keep the distance the stop check needs: its margin plus the lower
-  // bound's deduction in the finest level (docs/EDT.md, "Lower bound"), 0.26 m at 0.15 m cells.
-  o.planner.cost.collision_threshold_m = 0.8;
-  o.search.clearance_m = 0.75;
+  // The robot radius, 0.35 m, and 0.10 m of tracking (docs/PLANNING.md, "Margin").
+  o.planner.stop_margin_m = 0.45;
+  // The optimiser and the search keep about the distance the stop check needs: its margin plus the lower
+  // bound's deduction in the finest level (docs/EDT.md, "Lower bound"), 0.26 m at 0.15 m cells; the
+  // search may leave the line's height by 1 m (under and over crowns).
+  o.planner.cost.collision_threshold_m = 0.75;
+  o.search.clearance_m = 0.7;
+  o.search.vertical_margin_m = 1.0;
   o.route_range_m = 12.0;
   return o;
 }

@@ -184,7 +184,7 @@ TEST(SafeStop, ATreeAppearingInsideTheBrakingDistanceIsStoppedFor) {
     for (double u = flown.startTimeS(); u <= flown.endTimeS(); u += 0.05)
       max_x = std::max(max_x, flown.evaluate(u).x());
   }
-  EXPECT_GE(min_true, 0.5) << "the stop keeps the margin from the wall";
+  EXPECT_GE(min_true, sut.options().stop_margin_m) << "the stop keeps the margin from the wall";
   EXPECT_LT(max_x, 7.0);
   EXPECT_EQ(unclear, 0);
   EXPECT_LT(s.position_m.x(), 7.0) << "in front of the wall";

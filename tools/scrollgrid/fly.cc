@@ -254,6 +254,8 @@ void addFlyCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(0.1, 50.0));
   cmd->add_flag("--delay-plans", c.delay_plans, "Commit each plan after its measured compute time");
+  cmd->add_flag("--yaw-along-velocity", c.yaw_along_velocity,
+                "Turn the camera towards the direction of flight (default: the mission's heading)");
   cmd->add_option("--robot-radius", c.monitor.robot_radius_m, "Collision radius of the outcome, m")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 5.0));

@@ -156,6 +156,8 @@ void addTrialsCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(1, 256));
   cmd->add_flag("--delay-plans", c.flight.delay_plans, "Commit each plan after its measured compute time");
+  cmd->add_flag("--yaw-along-velocity", c.flight.yaw_along_velocity,
+                "Turn the camera towards the direction of flight (default: the mission's heading)");
   cmd->add_option("--robot-radius", c.flight.monitor.robot_radius_m,
                   "Collision radius of the outcome, m (REFERENCE.md: 0.35; report 0.25 and 0.5 too)")
       ->capture_default_str()

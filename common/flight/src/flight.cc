@@ -1,5 +1,6 @@
 #include "scrollgrid/flight/flight.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <optional>
@@ -142,8 +143,24 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
   FlightResult out;
   out.mission = m;
   planning::CommittedTrajectory executed;
+  // yaw_along_velocity: the yaw turns towards the direction of motion at most kYawRateRadS.
+  double yaw_now = yaw, yaw_time_s = 0.0;
   const sim::ReferenceTrajectory follow = [&](double t_s) {
-    return controllerReference(executed, m.start_m, yaw, t_s);
+    sim::ReferenceState ref = controllerReference(executed, m.start_m, yaw_now, t_s);
+    if (config.yaw_along_velocity) {
+      constexpr double kMinSpeedMS = 0.3, kYawRateRadS = 0.8;
+      const Eigen::Vector2d v = ref.velocity_m_s.head<2>();
+      const double step = kYawRateRadS * std::max(0.0, t_s - yaw_time_s);
+      yaw_time_s = std::max(yaw_time_s, t_s);
+      if (v.norm() > kMinSpeedMS) {
+        const double error = std::remainder(std::atan2(v.y(), v.x()) - yaw_now, 2.0 * M_PI);
+        const double turn = std::clamp(error, -step, step);
+        yaw_now += turn;
+        ref.yaw_rate_rad_s = step > 0.0 ? turn / std::max(1e-9, step) * kYawRateRadS : 0.0;
+      }
+      ref.yaw_rad = yaw_now;
+    }
+    return ref;
   };
   // A plan waiting for its compute time to pass (delay_plans).
   std::optional<std::pair<double, planning::TickReport>> pending;

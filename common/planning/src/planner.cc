@@ -58,6 +58,8 @@ Status PlannerOptions::validate() const {
   if (!(reset_distance_m > 0.0)) return Status::invalid("reset_distance_m must be > 0");
   if (!(stop_margin_m >= 0.0) || !std::isfinite(stop_margin_m))
     return Status::invalid("stop_margin_m must be >= 0");
+  if (!(takeoff_free_radius_m >= 0.0) || !std::isfinite(takeoff_free_radius_m))
+    return Status::invalid("takeoff_free_radius_m must be >= 0");
   return Status::ok();
 }
 
@@ -87,6 +89,7 @@ void RecedingHorizonPlanner::initialiseFrom(const VehicleState& state) {
     pts[i] = state.position_m + state.velocity_m_s * options_.dt_s * (i - centre);
   }
   window_ = UniformBspline(k, options_.dt_s, state.time_s, std::move(pts));
+  if (!initialised_) takeoff_m_ = state.position_m;
   initialised_ = true;
   if (options_.safe_stop) {
     stop_ = restingFreePoints(window_, options_.num_fixed);
@@ -121,6 +124,20 @@ UniformBspline RecedingHorizonPlanner::flownOf(const UniformBspline& window, int
   return UniformBspline(window.order(), window.dtS(), window.startTimeS(), std::move(pts));
 }
 
+namespace {
+
+// The centre and 26 unit directions (to the faces, edges and corners of a cube).
+const std::vector<Vector3> kSphereProbes = [] {
+  std::vector<Vector3> v{Vector3::Zero()};
+  for (int x = -1; x <= 1; ++x)
+    for (int y = -1; y <= 1; ++y)
+      for (int z = -1; z <= 1; ++z)
+        if (x != 0 || y != 0 || z != 0) v.push_back(Vector3(x, y, z).normalized());
+  return v;
+}();
+
+}  // namespace
+
 RecedingHorizonPlanner::StopCheck RecedingHorizonPlanner::checkStop(const UniformBspline& flown,
                                                                     const VehicleState& state,
                                                                     const DistanceField& field) const {
@@ -141,8 +158,14 @@ RecedingHorizonPlanner::StopCheck RecedingHorizonPlanner::checkStop(const Unifor
     const Vector3 p = flown.evaluate(t);
     const double d = field.lowerBoundAt(p);
     out.clearance_m = std::isnan(d) ? -std::numeric_limits<double>::infinity() : std::min(out.clearance_m, d);
-    // Where the vehicle is, within its radius, is free whether the camera saw it or not.
-    seen = seen && ((p - state.position_m).norm() <= options_.min_clearance_m || field.seenFreeAt(p));
+    // The robot's sphere around each sample must have been seen free (probed at its centre and 26 points
+    // on its surface), except within the robot radius of where the vehicle is and within the take-off
+    // volume, which are free whether seen or not.
+    for (const Vector3& o : kSphereProbes) {
+      const Vector3 q = p + options_.min_clearance_m * o;
+      seen = seen && ((q - state.position_m).norm() <= options_.min_clearance_m ||
+                      (q - takeoff_m_).norm() <= options_.takeoff_free_radius_m || field.seenFreeAt(q));
+    }
     if (max_accel > 0.0) feasible = feasible && flown.evaluate(t, 2).norm() <= max_accel;
   }
   // A vehicle already inside the margin (a disturbance, or an obstacle mapped late) may move on along a

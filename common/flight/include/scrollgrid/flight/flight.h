@@ -49,6 +49,9 @@ struct FlightConfig {
   // Commit each plan only after its measured compute time (EDT update + optimisation) has passed in
   // simulated time, as a vehicle with this computer would; off: plans take effect at once.
   bool delay_plans = false;
+  // The controller's yaw follows the committed spline's horizontal direction of motion (above 0.3 m/s),
+  // so that the camera looks where the vehicle goes; off: the mission's heading throughout (the thesis).
+  bool yaw_along_velocity = false;
   bool deterministic = true;  // see planning::makePlanner
   EdtMode edt_mode = EdtMode::kAuto;
   double truncation_m = 1.0;

@@ -93,6 +93,9 @@ struct PlannerOptions {
   // limit_tolerance times the cost's acceleration limit (when both are set).
   bool safe_stop = false;
   double stop_margin_m = 0.5;
+  // The take-off volume: within this distance of the first state's position the safe stop counts space
+  // as seen free (the vehicle takes off from clear space; the camera's near field is narrow).
+  double takeoff_free_radius_m = 1.0;
 
   // REFERENCE.md's planner: order 6, dt 0.5 s, 13 points (6 fixed), ewok's weights, LD_MMA xtol 1e-4.
   static PlannerOptions ewok() { return PlannerOptions{}; }
@@ -201,9 +204,9 @@ class RecedingHorizonPlanner : public Planner {
     bool clear = false;
     double clearance_m = 0.0;  // lowest DistanceField::lowerBoundAt from from_s on
   };
-  // Whether flown, from the state's time to its end, keeps stop_margin_m in seen-free space (or within
-  // min_clearance_m of the vehicle, which is there) and within the acceleration limit (see
-  // PlannerOptions::safe_stop). NaN distances fail.
+  // Whether flown, from the state's time to its end, keeps stop_margin_m with the robot's sphere in
+  // seen-free space (or within min_clearance_m of the vehicle, which is there, or the take-off volume)
+  // and within the acceleration limit (see PlannerOptions::safe_stop). NaN distances fail.
   StopCheck checkStop(const UniformBspline& flown, const VehicleState& state,
                       const DistanceField& field) const;
   // Samples of the checked span of the window with control points pts: from the first free segment to
@@ -240,7 +243,8 @@ class RecedingHorizonPlanner : public Planner {
   void commitSafe(FallbackReason fallback, std::vector<Vector3> plan_stop, std::vector<Vector3>* committed);
 
   bool initialised_ = false;
-  bool check_from_start_ = false;  // this tick reset the window: its checks start at segment 0
+  bool check_from_start_ = false;     // this tick reset the window: its checks start at segment 0
+  Vector3 takeoff_m_{0.0, 0.0, 0.0};  // the first state's position
   double last_time_s_ = 0.0;
   std::vector<Vector3> stop_;  // safe_stop: the committed stop, aligned with the window's free points
 };

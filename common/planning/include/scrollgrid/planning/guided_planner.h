@@ -49,7 +49,8 @@ struct GuidedOptions {
   std::uint64_t seed = 1;
 
   static PlannerOptions defaultPlanner();
-  // The safe stop, with the optimiser's and the search's clearances raised to what its check needs.
+  // The safe stop, with the optimiser's and the search's clearances raised to what its check needs,
+  // and route guidance.
   static GuidedOptions safe();
   Status validate() const;
 };

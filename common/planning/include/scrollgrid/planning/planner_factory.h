@@ -1,8 +1,8 @@
 #pragma once
 // The planners by name, for the commands, the campaigns and the planner process: "ewok" (the faithful
 // baseline of the thesis's experiments), "guided" (search-guided) or "safe" (guided with the safe stop,
-// GuidedOptions::safe()). max_velocity_m_s sets the soft velocity limit. deterministic: no wall-clock budget binds,
-// so outcomes do not depend on the machine's load (the guided planner's per-tick budget is lifted; its
+// GuidedOptions::safe()). max_velocity_m_s sets the soft velocity limit. deterministic: no wall-clock budget
+// binds, so outcomes do not depend on the machine's load (the guided planner's per-tick budget is lifted; its
 // evaluation caps stay).
 
 #include <memory>

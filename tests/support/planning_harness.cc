@@ -106,6 +106,10 @@ class RestampedField final : public planning::DistanceField {
                    std::span<Eigen::Vector3d> gradients) const override {
     field_->distancesAt(points_m, distances_m, gradients);
   }
+  double seenFreeDistanceM(const Eigen::Vector3d& p_m, double radius_m,
+                           const FreeAnyway& free_anyway) const override {
+    return field_->seenFreeDistanceM(p_m, radius_m, free_anyway);
+  }
   double truncationM() const override { return field_->truncationM(); }
   double stampS() const override { return stamp_s_; }
 

@@ -385,6 +385,41 @@ std::uint8_t OccupancyGrid::valueAt(const Point3& p_m) const {
   return level < 0 ? kUnknown : value(level, owner);
 }
 
+double OccupancyGrid::unseenDistanceM(const Point3& p_m, double radius_m,
+                                      const std::function<bool(const Point3&)>& free_anyway) const {
+  if (!p_m.allFinite() || !(radius_m >= 0.0)) return 0.0;
+  const double inv = geometry_.finestCellInv(), r0 = geometry_.finestCellM();
+  if ((p_m.cwiseAbs().array() + radius_m).maxCoeff() * inv > kMaxAbsFineCells) return 0.0;
+  const Index3 lo = grid::fineCellOf(p_m.array() - radius_m, inv);
+  const Index3 hi = grid::fineCellOf(p_m.array() + radius_m, inv);
+  // Squared distance from p to the finest cell c's extent along axis a.
+  auto gap2 = [&](int a, int c) {
+    const double g = std::max({0.0, c * r0 - p_m[a], p_m[a] - (c + 1) * r0});
+    return g * g;
+  };
+  double best2 = radius_m * radius_m;
+  for (int x = lo.x(); x <= hi.x(); ++x) {
+    const double dx2 = gap2(0, x);
+    if (dx2 >= best2) continue;
+    for (int y = lo.y(); y <= hi.y(); ++y) {
+      const double dxy2 = dx2 + gap2(1, y);
+      if (dxy2 >= best2) continue;
+      for (int z = lo.z(); z <= hi.z(); ++z) {
+        const double d2 = dxy2 + gap2(2, z);
+        if (d2 >= best2) continue;
+        Index3 owner;
+        const int level = ownerOf(Index3(x, y, z), &owner);
+        const CellState s = level < 0 ? CellState::kUnknown : state(level, owner);
+        if (s == CellState::kFree) continue;
+        if (s == CellState::kUnknown && free_anyway && free_anyway(Point3(x + 0.5, y + 0.5, z + 0.5) * r0))
+          continue;
+        best2 = d2;
+      }
+    }
+  }
+  return std::sqrt(best2);
+}
+
 Status OccupancyGrid::setValue(int level, const Index3& cell, std::uint8_t value) {
   if (level < 0 || level >= geometry_.numLevels()) {
     return Status::invalid("setValue: level " + std::to_string(level) + " out of range");

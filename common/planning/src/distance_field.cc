@@ -1,6 +1,7 @@
 #include "scrollgrid/planning/distance_field.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "scrollgrid/base/check.h"
 
@@ -18,6 +19,12 @@ void DistanceField::distancesAt(std::span<const Eigen::Vector3d> points_m, std::
   }
 }
 
+double DistanceField::seenFreeDistanceM(const Eigen::Vector3d& p_m, double radius_m,
+                                        const FreeAnyway& /*free_anyway*/) const {
+  const double d = distanceAt(p_m, nullptr);
+  return std::isnan(d) ? 0.0 : std::max(0.0, std::min(d, radius_m));
+}
+
 void CeilingField::apply(const Eigen::Vector3d& p_m, double* d, Eigen::Vector3d* gradient) const {
   const double below = std::max(0.0, ceiling_z_m_ - p_m.z());
   if (below >= *d || below >= inner_->truncationM()) return;
@@ -32,10 +39,10 @@ double CeilingField::distanceAt(const Eigen::Vector3d& p_m, Eigen::Vector3d* gra
   return d;
 }
 
-double CeilingField::lowerBoundAt(const Eigen::Vector3d& p_m) const {
-  double d = inner_->lowerBoundAt(p_m);
-  apply(p_m, &d, nullptr);
-  return d;
+double CeilingField::seenFreeDistanceM(const Eigen::Vector3d& p_m, double radius_m,
+                                       const FreeAnyway& free_anyway) const {
+  return std::min(inner_->seenFreeDistanceM(p_m, radius_m, free_anyway),
+                  std::max(0.0, ceiling_z_m_ - p_m.z()));
 }
 
 void CeilingField::distancesAt(std::span<const Eigen::Vector3d> points_m, std::span<double> distances_m,

@@ -37,13 +37,16 @@ GuidedOptions GuidedOptions::safe() {
   o.planner.safe_stop = true;
   // The robot radius, 0.35 m, and 0.10 m of tracking (docs/PLANNING.md, "Margin").
   o.planner.stop_margin_m = 0.45;
-  // The optimiser and the search keep about the distance the stop check needs: its margin plus the lower
-  // bound's deduction in the finest level (docs/EDT.md, "Lower bound"), 0.26 m at 0.15 m cells; the
-  // search may leave the line's height by 1 m (under and over crowns).
-  o.planner.cost.collision_threshold_m = 0.75;
-  o.search.clearance_m = 0.7;
+  // The optimiser and the search keep about the distance the stop check needs: its margin from the cells'
+  // volumes, which the EDT (between cell centres) reads up to sqrt(3)/2 cell farther, 0.13 m at 0.15 m
+  // cells; the search may leave the line's height by 1 m (under and over crowns).
+  o.planner.cost.collision_threshold_m = 0.65;
+  o.search.clearance_m = 0.6;
   o.search.vertical_margin_m = 1.0;
   o.route_range_m = 12.0;
+  // Missions start at least 2 m from every tree (sim::MissionParams::min_clearance_m): the space the
+  // climb to the line's height needs above the start is rarely seen by a camera looking ahead.
+  o.planner.takeoff_free_radius_m = 2.0;
   return o;
 }
 

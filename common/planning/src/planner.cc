@@ -124,56 +124,42 @@ UniformBspline RecedingHorizonPlanner::flownOf(const UniformBspline& window, int
   return UniformBspline(window.order(), window.dtS(), window.startTimeS(), std::move(pts));
 }
 
-namespace {
-
-// The centre and 26 unit directions (to the faces, edges and corners of a cube).
-const std::vector<Vector3> kSphereProbes = [] {
-  std::vector<Vector3> v{Vector3::Zero()};
-  for (int x = -1; x <= 1; ++x)
-    for (int y = -1; y <= 1; ++y)
-      for (int z = -1; z <= 1; ++z)
-        if (x != 0 || y != 0 || z != 0) v.push_back(Vector3(x, y, z).normalized());
-  return v;
-}();
-
-}  // namespace
-
 RecedingHorizonPlanner::StopCheck RecedingHorizonPlanner::checkStop(const UniformBspline& flown,
                                                                     const VehicleState& state,
                                                                     const DistanceField& field) const {
   const double from_s = state.time_s;
   StopCheck out;
   out.clearance_m = std::numeric_limits<double>::infinity();
-  bool seen = true, feasible = true;
+  bool feasible = true;
   const double t0 = std::clamp(from_s, flown.startTimeS(), flown.endTimeS());
   const double span = flown.endTimeS() - t0;
   const int n =
       std::max(1, static_cast<int>(std::ceil(span / flown.dtS() * options_.check_samples_per_segment)));
   const CostParams& c = options_.cost;
   const double max_accel = options_.limit_tolerance * c.max_acceleration_m_s2;
+  const double margin = options_.stop_margin_m;
   constexpr double kStopEscapeToleranceM = 0.02;
-  const double start_clearance = field.lowerBoundAt(flown.evaluate(t0));
+  // Unknown space counts as free only within the robot radius of where the vehicle is (it is there) and
+  // within the take-off volume.
+  const Vector3 here = state.position_m;
+  const DistanceField::FreeAnyway free_anyway = [&](const Vector3& q) {
+    return (q - here).norm() <= options_.min_clearance_m ||
+           (q - takeoff_m_).norm() <= options_.takeoff_free_radius_m;
+  };
+  double start_clearance = 0.0;
   for (int i = 0; i <= n; ++i) {
     const double t = t0 + span * i / n;
     const Vector3 p = flown.evaluate(t);
-    const double d = field.lowerBoundAt(p);
+    const double d = field.seenFreeDistanceM(p, margin, free_anyway);
+    if (i == 0) start_clearance = d;
     out.clearance_m = std::isnan(d) ? -std::numeric_limits<double>::infinity() : std::min(out.clearance_m, d);
-    // The robot's sphere around each sample must have been seen free (probed at its centre and 26 points
-    // on its surface), except within the robot radius of where the vehicle is and within the take-off
-    // volume, which are free whether seen or not.
-    for (const Vector3& o : kSphereProbes) {
-      const Vector3 q = p + options_.min_clearance_m * o;
-      seen = seen && ((q - state.position_m).norm() <= options_.min_clearance_m ||
-                      (q - takeoff_m_).norm() <= options_.takeoff_free_radius_m || field.seenFreeAt(q));
-    }
     if (max_accel > 0.0) feasible = feasible && flown.evaluate(t, 2).norm() <= max_accel;
   }
   // A vehicle already inside the margin (a disturbance, or an obstacle mapped late) may move on along a
   // stop that never comes closer than where it starts: otherwise it could never leave.
-  const double required = start_clearance > 0.0
-                              ? std::min(options_.stop_margin_m, start_clearance - kStopEscapeToleranceM)
-                              : options_.stop_margin_m;
-  out.clear = seen && feasible && out.clearance_m >= required;
+  const double required =
+      start_clearance > 0.0 ? std::min(margin, start_clearance - kStopEscapeToleranceM) : margin;
+  out.clear = feasible && out.clearance_m >= required;
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "scrollgrid/occupancy/occupancy_grid.h"
 
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <vector>
@@ -215,6 +216,117 @@ TEST(OccupancyGridTest, PointsBeyondTheGridGiveFreeRaysOnly) {
   }
   // The last cell before the outer boundary along the ray is free.
   EXPECT_EQ(g.params().state(g.valueAt(Point3(geo.outerHiM().x() - 0.01, 0.1, 0.1))), CellState::kFree);
+}
+
+// Distance from p to the axis-aligned box [lo, hi].
+double boxDistance(const Point3& p, const Point3& lo, const Point3& hi) {
+  return (lo - p).cwiseMax(p - hi).cwiseMax(0.0).norm();
+}
+
+// The brute-force reference of unseenDistanceM: every active cell of every level that is not free, at its
+// own finest cells (those no finer level holds), and the space outside the
+// outer window.
+double bruteUnseenDistance(const OccupancyGrid& g, const Point3& p, double radius,
+                           const std::function<bool(const Point3&)>& free_anyway) {
+  const grid::Geometry& geo = g.geometry();
+  double best = radius;
+  for (int l = 0; l < geo.numLevels(); ++l) {
+    const Index3 o = geo.offset(l);
+    for (int x = 0; x < geo.dims().x(); ++x)
+      for (int y = 0; y < geo.dims().y(); ++y)
+        for (int z = 0; z < geo.dims().z(); ++z) {
+          const Index3 v = o + Index3(x, y, z);
+          if (!geo.isActive(l, v)) continue;
+          const CellState s = g.state(l, v);
+          if (s == CellState::kFree) continue;
+          // v's own finest cells: those the finer level holds are not v's (a partly covered cell).
+          const int n = 1 << l;
+          const double r0 = geo.finestCellM();
+          for (int i = 0; i < n; ++i)
+            for (int j = 0; j < n; ++j)
+              for (int k = 0; k < n; ++k) {
+                const Index3 f = grid::firstChildOf(v, l) + Index3(i, j, k);
+                if (geo.ownerLevel(f) != l) continue;
+                const Point3 flo = f.cast<double>() * r0;
+                if (s == CellState::kUnknown && free_anyway && free_anyway(flo + Point3::Constant(0.5 * r0)))
+                  continue;
+                best = std::min(best, boxDistance(p, flo, flo + Point3::Constant(r0)));
+              }
+        }
+  }
+  const int top = geo.coarsestLevel();
+  const Point3 wlo = geo.offset(top).cast<double>() * geo.cellSizeM(top);
+  const Point3 whi = wlo + geo.dims().cast<double>() * geo.cellSizeM(top);
+  const double inside = std::min((p - wlo).minCoeff(), (whi - p).minCoeff());
+  return std::min(best, std::max(0.0, inside));
+}
+
+TEST(OccupancyGridTest, UnseenDistanceEqualsBruteForceOnRandomGrids) {
+  auto rng = test::seededRng(41);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  int cases = 0, bounded = 0;
+  for (int trial = 0; trial < 24; ++trial) {
+    const int levels = 1 + trial % 3;
+    OccupancyGrid g = makeGrid({8, 8, 8}, levels, 0.2);
+    g.scrollToCentre(Index3(trial % 5 - 2, trial % 3 - 1, trial % 7 - 3));  // off the origin
+    const grid::Geometry& geo = g.geometry();
+    // Random states: mostly free, some unknown, a few occupied.
+    const double p_unknown = 0.05 + 0.1 * unit(rng), p_occupied = 0.02 + 0.05 * unit(rng);
+    for (int l = 0; l < levels; ++l)
+      for (int x = 0; x < 8; ++x)
+        for (int y = 0; y < 8; ++y)
+          for (int z = 0; z < 8; ++z) {
+            const Index3 v = geo.offset(l) + Index3(x, y, z);
+            if (!geo.isActive(l, v)) continue;
+            const double u = unit(rng);
+            const std::uint8_t value = u < p_occupied ? 200 : u < p_occupied + p_unknown ? kUnknown : 40;
+            ASSERT_TRUE(g.setValue(l, v, value));
+          }
+    const Point3 wlo = geo.offset(levels - 1).cast<double>() * geo.cellSizeM(levels - 1);
+    const Point3 extent = Point3::Constant(8 * geo.cellSizeM(levels - 1));
+    const Point3 ball_centre = wlo + 0.5 * extent;
+    // An exempt ball (a take-off volume) inside the outer window: the reference need not exempt outside.
+    const double ball_radius = (0.2 + 0.2 * unit(rng)) * extent.x();
+    const std::function<bool(const Point3&)> in_ball = [&](const Point3& q) {
+      return (q - ball_centre).norm() <= ball_radius;
+    };
+    for (int i = 0; i < 50; ++i) {
+      // Points over the window and a little beyond it, radii up to a few finest cells.
+      const Point3 p =
+          wlo - 0.1 * extent + Point3(unit(rng), unit(rng), unit(rng)).cwiseProduct(1.2 * extent);
+      const double radius = 1.0 * unit(rng);
+      for (const auto* exempt : {static_cast<const std::function<bool(const Point3&)>*>(nullptr), &in_ball}) {
+        const std::function<bool(const Point3&)> none;
+        const auto& f = exempt != nullptr ? *exempt : none;
+        const double got = g.unseenDistanceM(p, radius, f);
+        const double want = bruteUnseenDistance(g, p, radius, f);
+        ASSERT_NEAR(got, want, 1e-9) << "trial " << trial << " point " << p.transpose() << " radius "
+                                     << radius;
+        ++cases;
+        bounded += got < radius ? 1 : 0;
+      }
+    }
+  }
+  EXPECT_EQ(cases, 24 * 50 * 2);
+  EXPECT_GT(bounded, cases / 4);  // the cases are not all trivially clear
+  EXPECT_LT(bounded, cases);      // nor all blocked
+}
+
+TEST(OccupancyGridTest, UnseenDistanceEdgeCases) {
+  OccupancyGrid g = makeGrid({8, 8, 8}, 2, 0.2);
+  // All unknown: 0 everywhere (p lies in an unknown cell), radius 0 gives 0.
+  EXPECT_EQ(g.unseenDistanceM(Point3(0.1, 0.1, 0.1), 0.5), 0.0);
+  EXPECT_EQ(g.unseenDistanceM(Point3(0.1, 0.1, 0.1), 0.0), 0.0);
+  // Everything exempt: the radius.
+  const std::function<bool(const Point3&)> all = [](const Point3&) { return true; };
+  EXPECT_DOUBLE_EQ(g.unseenDistanceM(Point3(0.1, 0.1, 0.1), 0.5, all), 0.5);
+  // An occupied cell is never exempt: a hit 0.3 m beside p along x.
+  const Index3 hit = grid::fineCellOf(Point3(0.5, 0.1, 0.1), g.geometry().finestCellInv());
+  ASSERT_TRUE(g.setValue(0, hit, 200));
+  EXPECT_NEAR(g.unseenDistanceM(Point3(0.1, 0.1, 0.1), 0.5, all), 0.3, 1e-12);
+  // Non-finite input and negative radii: 0 (nothing is vouched for).
+  EXPECT_EQ(g.unseenDistanceM(Point3(std::nan(""), 0, 0), 0.5, all), 0.0);
+  EXPECT_EQ(g.unseenDistanceM(Point3(0.1, 0.1, 0.1), -1.0, all), 0.0);
 }
 
 TEST(OccupancyGridTest, UniformBaselineUsesEwokThresholds) {

@@ -36,8 +36,10 @@ class PartlySeenField final : public DistanceField {
   double distanceAt(const Eigen::Vector3d& p, Eigen::Vector3d* g) const override {
     return inner_->distanceAt(p, g);
   }
-  bool seenFreeAt(const Eigen::Vector3d& p) const override {
-    return p.x() < unseen_from_x_m_ && inner_->distanceAt(p, nullptr) > 0.0;
+  // The unseen half-space is never exempt here (free_anyway is ignored: stricter than the planner asks).
+  double seenFreeDistanceM(const Eigen::Vector3d& p, double radius_m, const FreeAnyway&) const override {
+    const double d = std::min(inner_->distanceAt(p, nullptr), unseen_from_x_m_ - p.x());
+    return std::clamp(d, 0.0, radius_m);
   }
   double truncationM() const override { return inner_->truncationM(); }
   double stampS() const override { return stamp_s_; }

@@ -18,8 +18,8 @@ class EdtField final : public planning::DistanceField {
   explicit EdtField(const MultiresEdt& edt, double stamp_s = kUnknownStamp) : edt_(&edt), stamp_s_(stamp_s) {}
 
   void setStampS(double stamp_s) { stamp_s_ = stamp_s; }
-  // The occupancy the EDT was computed from, for seenFreeAt (it must outlive the field); without one
-  // nothing counts as seen free, so a planner with a safe stop commits no motion.
+  // The occupancy the EDT was computed from, for seenFreeDistanceM (it must outlive the field); without
+  // one nothing counts as seen free, so a planner with a safe stop commits no motion.
   void setOccupancy(const occupancy::OccupancyGrid* grid) { grid_ = grid; }
 
   double distanceAt(const Eigen::Vector3d& p_m, Eigen::Vector3d* gradient) const override {
@@ -29,9 +29,11 @@ class EdtField final : public planning::DistanceField {
                    std::span<Eigen::Vector3d> gradients) const override {
     edt_->distancesAt(points_m, distances_m, gradients);
   }
-  double lowerBoundAt(const Eigen::Vector3d& p_m) const override { return edt_->lowerBoundAt(p_m); }
-  bool seenFreeAt(const Eigen::Vector3d& p_m) const override {
-    return grid_ != nullptr && grid_->params().state(grid_->valueAt(p_m)) == occupancy::CellState::kFree;
+  // Against the occupancy itself, exact on the cells' volumes (the EDT between cell centres may read too
+  // far next to coarse cells: docs/EDT.md, "Lower bound").
+  double seenFreeDistanceM(const Eigen::Vector3d& p_m, double radius_m,
+                           const FreeAnyway& free_anyway) const override {
+    return grid_ != nullptr ? grid_->unseenDistanceM(p_m, radius_m, free_anyway) : 0.0;
   }
   double truncationM() const override { return edt_->truncationM(); }
   double stampS() const override { return stamp_s_; }

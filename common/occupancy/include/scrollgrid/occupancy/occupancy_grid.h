@@ -5,6 +5,7 @@
 // One level with OccupancyParams::ewokBaseline() is the uniform baseline.
 
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
@@ -112,6 +113,12 @@ class OccupancyGrid {
   int ownerOf(const Index3& v0, Index3* owner_cell) const;
   // Value at a world point: its owner cell's, unknown outside the grid.
   std::uint8_t valueAt(const Point3& p_m) const;
+  // The distance from p to the nearest space within radius_m of it that the grid has not seen free: the
+  // volume of an occupied cell, or of an unknown one (outside the grid too) unless free_anyway holds at
+  // the centre of the finest cell concerned. Exact on the cells' volumes (each owner cell is probed through
+  // the finest cells it covers); radius_m when all is free, 0 for a non-finite p. The planner's safe stop.
+  double unseenDistanceM(const Point3& p_m, double radius_m,
+                         const std::function<bool(const Point3&)>& free_anyway = {}) const;
   // Raw write to an active cell (tests and tools); an error if the cell is not active at that level.
   Status setValue(int level, const Index3& cell, std::uint8_t value);
   // Storage of one level in circular-buffer order (geometry().wrapIndex).

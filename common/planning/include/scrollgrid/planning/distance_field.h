@@ -2,6 +2,7 @@
 // The planner's read-only view of a distance field. The planner depends on nothing else of the map: an
 // adapter from the EDT (or an analytic scene in tests) implements this interface.
 
+#include <functional>
 #include <limits>
 #include <span>
 
@@ -26,13 +27,14 @@ class DistanceField {
                            std::span<Eigen::Vector3d> gradients) const;
   // The saturation distance (the EDT's truncation), metres.
   virtual double truncationM() const = 0;
-  // The safety check's reading (docs/PLANNING.md, "Safe stop"): a lower bound of the distance from p to
-  // the volume of the nearest mapped obstacle, i.e. the distance less what the field may over-estimate
-  // there. The default trusts distanceAt (an exact analytic field).
-  virtual double lowerBoundAt(const Eigen::Vector3d& p_m) const { return distanceAt(p_m, nullptr); }
-  // Whether the map has seen p free (neither unknown nor occupied). The default, for a field that does
-  // not know its unknown space (an analytic scene), is true.
-  virtual bool seenFreeAt(const Eigen::Vector3d& /*p_m*/) const { return true; }
+  // Unknown space the safe stop may count as free (the vehicle's own sphere, the take-off volume).
+  using FreeAnyway = std::function<bool(const Eigen::Vector3d&)>;
+  // The safe stop's reading (docs/PLANNING.md, "The safe stop"): the distance from p to the nearest space
+  // within radius_m of it that the map has not seen free (an obstacle's volume, or unknown space where
+  // free_anyway does not hold), radius_m when there is none, 0 for NaN. It never over-estimates. The
+  // default, for an exact field that knows no unknown space (an analytic scene), is distanceAt capped.
+  virtual double seenFreeDistanceM(const Eigen::Vector3d& p_m, double radius_m,
+                                   const FreeAnyway& free_anyway) const;
   // Acquisition stamp, in seconds on the planner's clock, of the newest sensor data the field reflects;
   // kUnknownStamp (NaN) when the field does not know. The planner treats old or unknown stamps as stale.
   virtual double stampS() const { return kUnknownStamp; }
@@ -47,8 +49,8 @@ class CeilingField final : public DistanceField {
   double distanceAt(const Eigen::Vector3d& p_m, Eigen::Vector3d* gradient) const override;
   void distancesAt(std::span<const Eigen::Vector3d> points_m, std::span<double> distances_m,
                    std::span<Eigen::Vector3d> gradients) const override;
-  double lowerBoundAt(const Eigen::Vector3d& p_m) const override;
-  bool seenFreeAt(const Eigen::Vector3d& p_m) const override { return inner_->seenFreeAt(p_m); }
+  double seenFreeDistanceM(const Eigen::Vector3d& p_m, double radius_m,
+                           const FreeAnyway& free_anyway) const override;
   double truncationM() const override { return inner_->truncationM(); }
   double stampS() const override { return inner_->stampS(); }
 

@@ -15,8 +15,8 @@
 //      of the last point, as ewok does. A tick more than dt/2 early only replans.
 // With safe_stop (docs/PLANNING.md, "Safe stop") the controller flies the fixed points followed by a stop
 // to rest, never the plan itself: a plan's first free point is committed only when the stop that then
-// follows it is dynamically feasible and keeps stop_margin_m (a lower bound of the distance,
-// DistanceField::lowerBoundAt) in space the map has seen free; otherwise (and on every fallback) the
+// follows it is dynamically feasible and keeps stop_margin_m from all space the map has not seen free
+// (DistanceField::seenFreeDistanceM: obstacles and unknown space); otherwise (and on every fallback) the
 // vehicle goes on along the stop committed before, one point per commit.
 
 #include <chrono>
@@ -93,8 +93,8 @@ struct PlannerOptions {
   // limit_tolerance times the cost's acceleration limit (when both are set).
   bool safe_stop = false;
   double stop_margin_m = 0.5;
-  // The take-off volume: within this distance of the first state's position the safe stop counts space
-  // as seen free (the vehicle takes off from clear space; the camera's near field is narrow).
+  // The take-off volume: within this distance of the first state's position the safe stop counts unknown
+  // space as free (the vehicle takes off from clear space; the camera's near field is narrow).
   double takeoff_free_radius_m = 1.0;
 
   // REFERENCE.md's planner: order 6, dt 0.5 s, 13 points (6 fixed), ewok's weights, LD_MMA xtol 1e-4.
@@ -124,9 +124,9 @@ struct TickReport {
   double planned_peak_speed_m_s = 0.0;   // of the optimised plan over the checked span (0 without one)
   double solve_time_s = 0.0;
   bool retried_for_limits = false;  // refused for its limits, optimised again towards the progress target
-  // safe_stop: the lowest lower-bound distance along the stop now committed (from the tick's time to rest),
-  // and whether that stop is clear (stop_margin_m, seen free, feasible) in this tick's map. A stop
-  // committed earlier can cease to be clear when the map changes; nothing better is then committed.
+  // safe_stop: the lowest distance to space not seen free along the stop now committed (from the tick's
+  // time to rest, at most stop_margin_m), and whether that stop is clear (checkStop) in this tick's map.
+  // A stop committed earlier can cease to be clear when the map changes; nothing better is then committed.
   double stop_clearance_m = 0.0;
   bool stop_clear = true;
 
@@ -202,11 +202,11 @@ class RecedingHorizonPlanner : public Planner {
                                 const std::vector<Vector3>& stop);
   struct StopCheck {
     bool clear = false;
-    double clearance_m = 0.0;  // lowest DistanceField::lowerBoundAt from from_s on
+    double clearance_m = 0.0;  // lowest DistanceField::seenFreeDistanceM from from_s on
   };
-  // Whether flown, from the state's time to its end, keeps stop_margin_m with the robot's sphere in
-  // seen-free space (or within min_clearance_m of the vehicle, which is there, or the take-off volume)
-  // and within the acceleration limit (see PlannerOptions::safe_stop). NaN distances fail.
+  // Whether flown, from the state's time to its end, keeps stop_margin_m from space not seen free
+  // (unknown space within min_clearance_m of the vehicle, which is there, or in the take-off volume
+  // counts as free) and stays within the acceleration limit (see PlannerOptions::safe_stop). NaN fails.
   StopCheck checkStop(const UniformBspline& flown, const VehicleState& state,
                       const DistanceField& field) const;
   // Samples of the checked span of the window with control points pts: from the first free segment to

@@ -93,6 +93,8 @@ int main(int argc, char** argv) {
   app.add_option("--render-threads", config.camera.render.threads,
                  "Threads rendering a stereo pair (sgbm camera): 1, or 2 (left and right at once)")
       ->check(CLI::Range(1, 2));
+  app.add_flag("--yaw-along-velocity", config.yaw_along_velocity,
+               "Turn the camera towards the direction of flight (at most 0.8 rad/s)");
   app.add_option("--out", out, "Where the flight's summary goes");
   CLI11_PARSE(app, argc, argv);
   Result<ConfigSection> cfg = ConfigSection::load(app, "sim", common);
@@ -108,7 +110,8 @@ int main(int argc, char** argv) {
       .read("rate_hz", &rate_hz, "--rate")
       .read("render_threads", &config.camera.render.threads, "--render-threads")
       .read("forests", &config.forests, "--forests")
-      .read("flight_time_s", &config.flight_time_s, "--flight-time");
+      .read("flight_time_s", &config.flight_time_s, "--flight-time")
+      .read("yaw_along_velocity", &config.yaw_along_velocity, "--yaw-along-velocity");
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   Result<sim::TreeKind> kind = sim::parseTreeKind(trees);
   if (!kind) return spdlog::error("{}", kind.status().message()), 2;
@@ -133,9 +136,9 @@ int main(int argc, char** argv) {
   installSignalHandlers();
   b.publish(goal, node.value().goal(1));
   std::uint64_t goal_seq = node.value().goalSeq();
-  spdlog::info("sim up: {} trees, mission {:.1f} m, {} forest(s), camera {} at {} Hz, domain {}",
+  spdlog::info("sim up: {} trees, mission {:.1f} m, {} forest(s), camera {} at {} Hz{}, domain {}",
                node.value().forest().trees().size(), node.value().mission().distanceM(), config.forests,
-               camera, rate_hz, common.domain);
+               camera, rate_hz, config.yaw_along_velocity ? ", yaw along velocity" : "", common.domain);
   // The path and the trees go to disk as they come, so a long run holds neither in memory.
   std::filesystem::create_directories(out);
   std::ofstream path_csv(std::filesystem::path(out) / "path.csv");

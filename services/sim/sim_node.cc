@@ -57,6 +57,7 @@ Result<SimNode> SimNode::create(const SimNodeConfig& config) {
                               sim::Multirotor::hoverAt(n.mission_.start_m, n.mission_.headingRad()));
   if (!vehicle) return vehicle.status();
   n.vehicle_ = std::make_unique<sim::Multirotor>(std::move(vehicle).value());
+  n.yaw_ = flight::VelocityYaw(n.mission_.headingRad());
   return n;
 }
 
@@ -129,8 +130,12 @@ sim::RunOutcome SimNode::overallOutcome() const {
 sim::RunOutcome SimNode::advanceTo(double t_s) {
   if (ended_) return overallOutcome();
   const double yaw = mission_.headingRad();
-  vehicle_->advanceTo(
-      t_s, [&](double t) { return flight::controllerReference(executed_, mission_.start_m, yaw, t); });
+  vehicle_->advanceTo(t_s, [&](double t) {
+    if (!config_.yaw_along_velocity) return flight::controllerReference(executed_, mission_.start_m, yaw, t);
+    sim::ReferenceState ref = flight::controllerReference(executed_, mission_.start_m, yaw_.yawRad(), t);
+    yaw_.steer(&ref, t);
+    return ref;
+  });
   executed_.forgetBefore(t_s - 1.0);  // bounded over long runs
   const sim::RunOutcome outcome = monitor_->add(vehicle_->odometry());
   const bool out_of_time = config_.flight_time_s > 0.0 && t_s >= config_.flight_time_s;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "scrollgrid/flight/flight.h"
 #include "scrollgrid/messages.pb.h"
 #include "scrollgrid/planning/committed_trajectory.h"
 #include "scrollgrid/sim/disparity_source.h"
@@ -34,6 +35,10 @@ struct SimNodeConfig {
   sim::RunMonitorParams monitor;
   int forests = 1;             // flown one after the other, seeds forest.seed, forest.seed + 1, ...
   double flight_time_s = 0.0;  // > 0: the run ends after this much flight time, whatever the forests
+  // The controller's yaw follows the spline's direction of motion (flight::VelocityYaw, as
+  // FlightConfig::yaw_along_velocity), so that the camera looks where the vehicle flies; off: the
+  // mission's heading.
+  bool yaw_along_velocity = false;
   Status validate() const;
 };
 
@@ -100,6 +105,7 @@ class SimNode {
   double forest_start_s_ = 0.0;
   bool ended_ = false;
   planning::CommittedTrajectory executed_;
+  flight::VelocityYaw yaw_{0.0};  // yaw_along_velocity
   std::uint64_t odom_seq_ = 0, image_seq_ = 0, last_trajectory_seq_ = 0;
   SimNodeStats stats_;
 };

@@ -1,7 +1,10 @@
 // The simulator service's node (services/sim/sim_node.h) as the controller: trajectory messages carry
-// the spline flown from their start on, so that a lost one does not shift what the vehicle flies.
+// the spline flown from their start on, so that a lost one does not shift what the vehicle flies; with
+// yaw_along_velocity the camera turns towards the flight.
 
 #include "sim/sim_node.h"
+
+#include <cmath>
 
 #include <gtest/gtest.h>
 
@@ -72,6 +75,46 @@ TEST(SimNode, AMessageThatDoesNotOverlapStartsANewSpline) {
   ASSERT_TRUE(sut.onTrajectory(m).isOk());
   EXPECT_EQ(sut.trajectory().spline().startTimeS(), 9.0);
   EXPECT_EQ(sut.trajectory().spline().numControlPoints(), 7);
+}
+
+double yawOf(const SimNode& node) {
+  const Eigen::Vector3d x = node.state().orientation * Eigen::Vector3d::UnitX();
+  return std::atan2(x.y(), x.x());
+}
+
+// A spline flown sideways (+y, 0.5 m/s) while the mission heads along +x: with yaw_along_velocity the
+// vehicle turns towards +y at most 0.8 rad/s (flight::VelocityYaw, as the in-process flight); without it
+// it keeps the mission's heading.
+TEST(SimNode, YawAlongVelocityTurnsTheCameraTowardsTheFlight) {
+  for (bool along : {false, true}) {
+    SCOPED_TRACE(along);
+    SimNodeConfig c = smallWorld(0.0, 1);
+    c.yaw_along_velocity = along;
+    SimNode sut = SimNode::create(c).value();
+    const double heading = sut.mission().headingRad();
+    ASSERT_NEAR(std::remainder(heading - M_PI / 2, 2 * M_PI), -M_PI / 2, 0.2);  // the mission heads along +x
+    messages::TrajectoryUpdate u;
+    u.planner = "test";
+    u.reset = true;
+    for (int i = 0; i < 30; ++i)
+      u.control_points_m.push_back(sut.mission().start_m + Eigen::Vector3d(0, 0.25 * i, 0));
+    msg::Trajectory m;
+    messages::fillHeader(m.mutable_header(), 0, 1, "world", "planner");
+    messages::toProto(u, &m);
+    ASSERT_TRUE(sut.onTrajectory(m).isOk());
+    for (int k = 1; k <= 120; ++k) {
+      sut.advanceTo(k / 20.0);
+      const double turned = std::abs(std::remainder(yawOf(sut) - heading, 2 * M_PI));
+      if (!along) {
+        ASSERT_LT(turned, 0.05) << k;
+      } else {
+        ASSERT_LT(turned, 0.8 * k / 20.0 + 0.05) << k;  // at most 0.8 rad/s, with the controller's lag
+      }
+    }
+    if (along) {
+      EXPECT_LT(std::abs(std::remainder(yawOf(sut) - M_PI / 2, 2 * M_PI)), 0.1);
+    }
+  }
 }
 
 }  // namespace

@@ -54,6 +54,20 @@ sim::ReferenceState controllerReference(const planning::CommittedTrajectory& com
   return ref;
 }
 
+void VelocityYaw::steer(sim::ReferenceState* ref, double t_s) {
+  constexpr double kMinSpeedMS = 0.3, kYawRateRadS = 0.8;
+  const Eigen::Vector2d v = ref->velocity_m_s.head<2>();
+  const double step = kYawRateRadS * std::max(0.0, t_s - time_s_);
+  time_s_ = std::max(time_s_, t_s);
+  if (v.norm() > kMinSpeedMS) {
+    const double error = std::remainder(std::atan2(v.y(), v.x()) - yaw_rad_, 2.0 * M_PI);
+    const double turn = std::clamp(error, -step, step);
+    yaw_rad_ += turn;
+    ref->yaw_rate_rad_s = step > 0.0 ? turn / std::max(1e-9, step) * kYawRateRadS : 0.0;
+  }
+  ref->yaw_rad = yaw_rad_;
+}
+
 void writeTreesCsv(std::ostream& out, const sim::Forest& forest, bool header) {
   if (header) out << "x_m,y_m,trunk_radius_m,crown_base_m,crown_radius_m,height_m,kind,model,yaw_rad,scale\n";
   const std::string_view kind = sim::toString(forest.kind());
@@ -143,23 +157,10 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
   FlightResult out;
   out.mission = m;
   planning::CommittedTrajectory executed;
-  // yaw_along_velocity: the yaw turns towards the direction of motion at most kYawRateRadS.
-  double yaw_now = yaw, yaw_time_s = 0.0;
+  VelocityYaw yaw_along(yaw);  // config.yaw_along_velocity
   const sim::ReferenceTrajectory follow = [&](double t_s) {
-    sim::ReferenceState ref = controllerReference(executed, m.start_m, yaw_now, t_s);
-    if (config.yaw_along_velocity) {
-      constexpr double kMinSpeedMS = 0.3, kYawRateRadS = 0.8;
-      const Eigen::Vector2d v = ref.velocity_m_s.head<2>();
-      const double step = kYawRateRadS * std::max(0.0, t_s - yaw_time_s);
-      yaw_time_s = std::max(yaw_time_s, t_s);
-      if (v.norm() > kMinSpeedMS) {
-        const double error = std::remainder(std::atan2(v.y(), v.x()) - yaw_now, 2.0 * M_PI);
-        const double turn = std::clamp(error, -step, step);
-        yaw_now += turn;
-        ref.yaw_rate_rad_s = step > 0.0 ? turn / std::max(1e-9, step) * kYawRateRadS : 0.0;
-      }
-      ref.yaw_rad = yaw_now;
-    }
+    sim::ReferenceState ref = controllerReference(executed, m.start_m, yaw_along.yawRad(), t_s);
+    if (config.yaw_along_velocity) yaw_along.steer(&ref, t_s);
     return ref;
   };
   // A plan waiting for its compute time to pass (delay_plans).

@@ -116,6 +116,20 @@ struct FlightResult {
 sim::ReferenceState controllerReference(const planning::CommittedTrajectory& committed,
                                         const Eigen::Vector3d& hover_m, double yaw_rad, double t_s);
 
+// FlightConfig::yaw_along_velocity, for the in-process flight and the simulator service alike: the yaw
+// turns towards the horizontal direction of the reference's velocity (above 0.3 m/s) at most 0.8 rad/s.
+class VelocityYaw {
+ public:
+  explicit VelocityYaw(double yaw_rad) : yaw_rad_(yaw_rad) {}
+  double yawRad() const { return yaw_rad_; }
+  // Sets ref's yaw (and yaw rate) from the yaw reached at t_s, turning from the last call's time on.
+  void steer(sim::ReferenceState* ref, double t_s);
+
+ private:
+  double yaw_rad_;
+  double time_s_ = 0.0;
+};
+
 // The forest config flies: its world file, or the forest generated from config.forest.
 Result<sim::Forest> makeForest(const FlightConfig& config);
 

@@ -7,8 +7,15 @@ function(scrollgrid_service_node name source)
   target_include_directories(scrollgrid_${name}_node PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
   target_link_libraries(scrollgrid_${name}_node PUBLIC ${ARGN} PRIVATE scrollgrid_options)
 endfunction()
-scrollgrid_service_node(planner planner/planner_node.cc scrollgrid::planning scrollgrid::edt_field scrollgrid::messages)
-scrollgrid_service_node(edt edt/edt_node.cc scrollgrid::edt scrollgrid::messages)
+# The occupancy mirror kept from the mapper's deltas and keyframes, one implementation for the EDT (its
+# input) and the planner (the safe stop's seen-free space).
+add_library(scrollgrid_occupancy_mirror STATIC mirror/occupancy_mirror.cc)
+target_include_directories(scrollgrid_occupancy_mirror PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(scrollgrid_occupancy_mirror PUBLIC scrollgrid::occupancy scrollgrid::edt scrollgrid::messages
+                      PRIVATE scrollgrid_options)
+scrollgrid_service_node(planner planner/planner_node.cc scrollgrid::planning scrollgrid::edt_field scrollgrid::messages
+                        scrollgrid_occupancy_mirror)
+scrollgrid_service_node(edt edt/edt_node.cc scrollgrid::edt scrollgrid::messages scrollgrid_occupancy_mirror)
 scrollgrid_service_node(mapper mapper/mapper_node.cc scrollgrid::occupancy scrollgrid::messages)
 scrollgrid_service_node(stereo stereo/stereo_node.cc scrollgrid::sim scrollgrid::messages)
 scrollgrid_service_node(sim sim/sim_node.cc scrollgrid::flight scrollgrid::sim scrollgrid::messages)

@@ -7,6 +7,7 @@ sim:
   camera: sgbm         # sgbm (rendered pairs, matched by the stereo process) | noisy | ideal
   rate_hz: 20.0        # camera (and odometry) rate
   render_threads: 2    # a pair's left and right images rendered at once (20 Hz holds on 2 cores)
+  yaw_along_velocity: false  # true: the camera turns towards the flight (at most 0.8 rad/s), for planner: safe
 stereo:                # matches the pairs of camera: sgbm (OpenCV StereoSGBM)
   block_size: 5
   num_disparities: 0   # 0: the VI-Sensor's 64 scaled with the pair's width
@@ -21,7 +22,8 @@ edt:
   truncation_m: 1.0
   threads: 1           # threads sharing each EDT pass (2 gained nothing here: five processes share two cores)
 planner:
-  planner: guided      # guided (search-initialised) | ewok (the thesis baseline)
+  planner: guided      # guided (search-initialised) | ewok (the thesis baseline) | safe (checked stops;
+                       # mirrors the occupancy, wants sim.yaw_along_velocity; services/README.md)
   map: multires64x32L3@0.15
   max_velocity_m_s: 5.0  # a cap: the goal's limit (sim.max_velocity_m_s) is flown when lower
   rate_hz: 2.0

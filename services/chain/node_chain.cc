@@ -77,8 +77,14 @@ sim::RunOutcome NodeChain::step() {
   const bool edt_runs = k % config_.edt_every == 0;
   // A scroll sent ahead reaches the EDT first; on frames where the EDT runs it starts on it at once, as
   // the service does while the mapper integrates (the run is held until the observations are in).
+  // Map deltas and keyframes reach the EDT and the planner's occupancy mirror (when it keeps one) alike.
+  const auto onDelta = [&](const msg::MapDelta& m) -> Status {
+    Status e = edt_.onDelta(m);
+    Status p = planner_.onMapDelta(m);
+    return !e ? e : p;
+  };
   const MapperNode::AheadSink ahead = [&](const msg::MapDelta& d) {
-    send("map_delta", d, [&](const msg::MapDelta& m) { return edt_.onDelta(m); });
+    send("map_delta", d, onDelta);
     if (edt_runs && edt_.awaitingObservations()) (void)edt_.update();  // held: publishes nothing
   };
   send("disparity", sim_.renderDisparity(), [&](const msg::Disparity& m) -> Status {
@@ -88,12 +94,16 @@ sim::RunOutcome NodeChain::step() {
     return Status::ok();
   });
   if (mapped) {
-    send("map_delta", mapped->delta, [&](const msg::MapDelta& m) { return edt_.onDelta(m); });
+    send("map_delta", mapped->delta, onDelta);
   }
   if (edt_.needsKeyframe()) mapper_.requestKeyframe();
   if (mapped && mapped->keyframe_due) {
     send("map_keyframe", mapper_.keyframe(mapped->delta.header().stamp_ns()),
-         [&](const msg::MapKeyframe& m) { return edt_.onKeyframe(m); });
+         [&](const msg::MapKeyframe& m) -> Status {
+           Status e = edt_.onKeyframe(m);
+           Status p = planner_.onMapKeyframe(m);
+           return !e ? e : p;
+         });
   }
   // Loss of sync: from the first gap to the keyframe that ends it.
   const bool synced = !edt_.needsKeyframe();

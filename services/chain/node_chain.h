@@ -5,6 +5,7 @@
 //
 //   sim --disparity--> mapper --map_delta, map_keyframe--> edt --edt_update--> planner --trajectory--> sim
 //   sim --odometry--> planner
+//   mapper --map_delta, map_keyframe--> planner (its occupancy mirror: a planner with a safe stop)
 // The requests (keyframe_request, field_request) are calls, as small reliable messages would be. Links
 // are named by their topic's last part, as in SCROLLGRID_FAULTS.
 

@@ -1,18 +1,18 @@
 #pragma once
 // The distance-transform service's logic: a mirror of the mapper's occupancy kept from map deltas and
-// keyframes, and the truncated incremental EDT run on it at the service's own rate, coalescing the deltas
-// received since the last run. A gap in the delta sequence (or a delta that does not fit the mirror)
-// stops applying deltas until a keyframe arrives; deltas after the keyframe's are buffered and replayed,
-// so the mirror's cell states equal the mapper's again and the distances equal a batch EDT of the
-// mapper's grid (tests/services/pipeline_test.cc). A scroll the mapper sent ahead of its image's
+// keyframes (OccupancyMirror, services/mirror), and the truncated incremental EDT run on it at the
+// service's own rate, coalescing the deltas received since the last run. After a gap in the delta
+// sequence (or a delta that does not fit the mirror) the EDT waits for the mirror's resynchronisation from
+// a keyframe, so the mirror's cell states equal the mapper's again and the distances equal a batch EDT of
+// the mapper's grid (tests/services/pipeline_test.cc). A scroll the mapper sent ahead of its image's
 // observations (msg::MapDelta::scroll_ahead) can be run at once; that update is held, not published,
 // and its change mask goes out merged into the next one, which reflects the image.
 
 #include <cstdint>
-#include <deque>
 #include <optional>
 #include <string>
 
+#include "mirror/occupancy_mirror.h"
 #include "scrollgrid/edt/multires_edt.h"
 #include "scrollgrid/messages.pb.h"
 #include "scrollgrid/occupancy/occupancy_grid.h"
@@ -35,13 +35,9 @@ struct EdtNodeConfig {
   Status validate() const;
 };
 
+// The mirror's own (deltas, gaps, restarts, keyframes...) are OccupancyMirror::stats().
 struct EdtNodeStats {
-  std::uint64_t deltas = 0;       // applied to the mirror
-  std::uint64_t invalid = 0;      // rejected messages
-  std::uint64_t gaps = 0;         // sequence gaps noticed (deltas lost)
-  std::uint64_t restarts = 0;     // a new mapper epoch (the mapper restarted)
-  std::uint64_t duplicates = 0;   // deltas at or before the last applied one, ignored
-  std::uint64_t keyframes = 0;    // keyframes imported
+  std::uint64_t invalid = 0;      // rejected messages (the mirror's) and failed EDT runs
   std::uint64_t updates = 0;      // EDT runs
   std::uint64_t held = 0;         // of which on a scroll sent ahead, not published on their own
   std::uint64_t published = 0;    // updates published (their edt_seq)
@@ -62,43 +58,35 @@ class EdtNode {
   Status onDelta(const msg::MapDelta& message);
   Status onKeyframe(const msg::MapKeyframe& message, const std::vector<std::uint8_t>* bulk = nullptr);
   // True until the first keyframe and after a gap, until the next keyframe.
-  bool needsKeyframe() const { return !synced_; }
+  bool needsKeyframe() const { return mirror_.needsKeyframe(); }
   // The next update carries all distances.
   void requestFullField() { full_next_ = true; }
-  std::uint64_t lastDeltaSeq() const { return last_seq_; }
+  std::uint64_t lastDeltaSeq() const { return mirror_.lastDeltaSeq(); }
 
   // Runs the EDT on the deltas applied since the last run; nullopt when out of sync, nothing changed, or
   // the last delta was a scroll sent ahead (the run is held: awaitingObservations()). The update holds a
   // patch or all distances (EdtNodeConfig::full_every), and the changes of the held runs before it.
   std::optional<msg::EdtUpdate> update();
   // The last delta applied was a scroll sent ahead: the image's observations are still to come.
-  bool awaitingObservations() const { return synced_ && observations_due_; }
+  bool awaitingObservations() const { return mirror_.awaitingObservations(); }
 
-  const occupancy::OccupancyGrid& mirror() const { return mirror_; }
+  const occupancy::OccupancyGrid& mirror() const { return mirror_.grid(); }
+  const MirrorStats& mirrorStats() const { return mirror_.stats(); }
   const edt::MultiresEdt& edt() const { return edt_; }
   const EdtNodeStats& stats() const { return stats_; }
 
  private:
-  EdtNode(const EdtNodeConfig& config, occupancy::OccupancyGrid mirror, edt::MultiresEdt edt)
+  EdtNode(const EdtNodeConfig& config, OccupancyMirror mirror, edt::MultiresEdt edt)
       : config_(config), mirror_(std::move(mirror)), edt_(std::move(edt)) {}
-  // Applies a decoded delta to the mirror; an error means the mirror no longer matches the mapper.
-  Status apply(const edt::MapDelta& delta);
   Status fail(const Status& s);
 
   EdtNodeConfig config_;
-  occupancy::OccupancyGrid mirror_;
+  OccupancyMirror mirror_;  // keeps what it applied (pending()) until the EDT has run on it
   edt::MultiresEdt edt_;
   EdtNodeStats stats_;
-  bool synced_ = false;
-  bool batch_next_ = true;  // the next run recomputes everything (first run, after a keyframe)
+  bool batch_next_ = true;  // the next run recomputes everything (first run; after a keyframe: reloaded())
   bool full_next_ = false;  // the next update carries all distances
-  std::uint64_t last_seq_ = 0;
-  std::uint64_t epoch_ = 0;              // of the mapper the mirror follows
-  std::int64_t stamp_ns_ = 0;            // newest data the mirror reflects
-  edt::MapDelta pending_;                // applied to the mirror, not yet to the EDT
-  bool observations_due_ = false;        // the last delta applied was sent ahead of its observations
   std::optional<edt::ChangeMask> held_;  // changes of held runs, not yet published
-  std::deque<msg::MapDelta> buffered_;   // received while waiting for a keyframe
 };
 
 }  // namespace scrollgrid::services

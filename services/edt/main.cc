@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
       msg::KeyframeRequest r;
       messages::fillHeader(r.mutable_header(), transport::nowNs(), ++request_seq, "world", "edt");
       r.set_last_delta_seq(node.value().lastDeltaSeq());
-      const EdtNodeStats& st = node.value().stats();
+      const MirrorStats& st = node.value().mirrorStats();
       r.set_reason(st.restarts > 0 ? "mapper restarted" : st.gaps > 0 ? "delta gap" : "start");
       b.publish(requests, r);
     }
@@ -152,10 +152,11 @@ int main(int argc, char** argv) {
     if (now - last_health >= std::chrono::seconds(1)) {
       last_health = now;
       const EdtNodeStats& s = node.value().stats();
-      health.stats = {{"deltas", static_cast<double>(s.deltas)},
-                      {"gaps", static_cast<double>(s.gaps)},
-                      {"mapper_restarts", static_cast<double>(s.restarts)},
-                      {"keyframes", static_cast<double>(s.keyframes)},
+      const MirrorStats& m = node.value().mirrorStats();
+      health.stats = {{"deltas", static_cast<double>(m.deltas)},
+                      {"gaps", static_cast<double>(m.gaps)},
+                      {"mapper_restarts", static_cast<double>(m.restarts)},
+                      {"keyframes", static_cast<double>(m.keyframes)},
                       {"updates", static_cast<double>(s.published)},
                       {"held_runs", static_cast<double>(s.held)},
                       {"edt_ms_mean", edt_runs ? edt_ms_sum / edt_runs : 0.0},
@@ -174,7 +175,8 @@ int main(int argc, char** argv) {
       "edt stopping: {} updates published ({:.1f} Hz, mean {:.2f} ms) after {} runs ({} on scrolls sent "
       "ahead), {} gaps, {} mapper restarts, {} keyframes",
       st.published, st.published / std::max(up_s, 1e-9), edt_runs ? edt_ms_sum / edt_runs : 0.0, st.updates,
-      st.held, st.gaps, st.restarts, st.keyframes);
+      st.held, node.value().mirrorStats().gaps, node.value().mirrorStats().restarts,
+      node.value().mirrorStats().keyframes);
   spdlog::info("edt patches: {} of {} updates, {:.0f} distances each on average ({} in a full field)",
                st.patches, st.published, st.patches ? static_cast<double>(st.patch_cells) / st.patches : 0.0,
                node.value().edt().geometry().totalCells());

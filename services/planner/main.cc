@@ -1,6 +1,8 @@
 // scrollgrid_planner: EDT updates, odometry and the goal in, trajectories out at the replanning rate
 // (planner_node.h). Any planner of planning::makePlanner; a user's own process can replace this one on the
-// same topics (docs/MESSAGES.md).
+// same topics (docs/MESSAGES.md). The safe planner also takes the mapper's deltas and keyframes for its
+// occupancy mirror; it asks for no keyframe itself (the mapper's periodic ones, and those the EDT asks
+// for, resynchronise it).
 
 #include <algorithm>
 #include <chrono>
@@ -19,7 +21,7 @@ int main(int argc, char** argv) {
   PlannerNodeConfig config;
   double rate_hz = 2.0;
   bool on_field = false;
-  app.add_option("--planner", config.planner, "ewok | guided");
+  app.add_option("--planner", config.planner, "ewok | guided | safe");
   app.add_option("--map", config.map, "Map spec of the EDT service (key[@cell_m])");
   app.add_option("--velocity", config.max_velocity_m_s,
                  "The vehicle's velocity limit (m/s); a goal may ask for less");
@@ -47,12 +49,19 @@ int main(int argc, char** argv) {
       transport::Writer::create(b.participant(), topics::kTrajectory, transport::Qos::kReliable).value();
   auto field_requests =
       transport::Writer::create(b.participant(), topics::kFieldRequest, transport::Qos::kReliable).value();
+  // Only a planner that needs the occupancy subscribes to the map (the others would copy it for nothing).
+  std::optional<transport::Reader> deltas, keyframes;
+  if (node.value().needsOccupancy()) {
+    deltas.emplace(b.reader(topics::kMapDelta, transport::Qos::kReliable));
+    keyframes.emplace(b.reader(topics::kMapKeyframe, transport::Qos::kReliable));
+  }
   installSignalHandlers();
   spdlog::info("planner up: {} at {} Hz{}, map {}, at most {} m/s, domain {}", config.planner, rate_hz,
                on_field ? " and on every new field" : "", config.map, config.max_velocity_m_s, common.domain);
 
   Health health;
-  std::uint64_t field_seq = 0, odom_seq = 0, goal_seq = 0;
+  std::uint64_t field_seq = 0, odom_seq = 0, goal_seq = 0, delta_seq = 0, keyframe_seq = 0;
+  bool occupancy_synced = false;  // as last logged
   const auto started = std::chrono::steady_clock::now();
   auto last_health = started, last_tick = started - std::chrono::seconds(10), last_request = last_tick;
   std::uint64_t request_seq = 0;
@@ -96,6 +105,36 @@ int main(int argc, char** argv) {
         if (was_behind) spdlog::info("full field {}: up to date again", u.edt_seq());
       }
     }
+    if (keyframes) {  // keyframes first: one replays the deltas buffered while out of sync
+      for (const msg::MapKeyframe& k : takeMessages<msg::MapKeyframe>(*keyframes, &health, &keyframe_seq)) {
+        if (node.value().occupancySynced()) continue;
+        const std::vector<std::uint8_t>* cells = nullptr;
+        if (k.has_bulk()) {
+          if (Status s = b.getBulk(k.bulk(), &bulk); !s) {
+            ++health.invalid;
+            health.last_error = s.message();
+            spdlog::warn("dropped a map keyframe: {}", s.message());
+            continue;
+          }
+          cells = &bulk;
+        }
+        if (Status s = node.value().onMapKeyframe(k, cells); !s)
+          spdlog::warn("dropped a map keyframe: {}", s.message());
+      }
+      for (const msg::MapDelta& d : takeMessages<msg::MapDelta>(*deltas, &health, &delta_seq)) {
+        if (Status s = node.value().onMapDelta(d); !s) spdlog::warn("dropped a map delta: {}", s.message());
+      }
+      if (node.value().occupancySynced() != occupancy_synced) {
+        occupancy_synced = node.value().occupancySynced();
+        if (occupancy_synced) {
+          spdlog::info("occupancy mirror in sync at delta {}", node.value().occupancy()->lastDeltaSeq());
+        } else {
+          spdlog::warn(
+              "occupancy mirror out of sync after delta {}: nothing counts as seen free until a keyframe",
+              node.value().occupancy()->lastDeltaSeq());
+        }
+      }
+    }
     const auto now = std::chrono::steady_clock::now();
     if (node.value().needsFullField() && now - last_request >= std::chrono::milliseconds(500)) {
       last_request = now;
@@ -131,6 +170,12 @@ int main(int argc, char** argv) {
                       {"patches", static_cast<double>(s.patches)},
                       {"skipped_patches", static_cast<double>(s.skipped_patches)},
                       {"plan_ms_mean", ticks ? plan_ms_sum / ticks : 0.0}};
+      if (const OccupancyMirror* m = node.value().occupancy()) {
+        health.stats["occupancy_synced"] = m->synced() ? 1.0 : 0.0;
+        health.stats["occupancy_gaps"] = static_cast<double>(m->stats().gaps);
+        health.stats["occupancy_keyframes"] = static_cast<double>(m->stats().keyframes);
+        health.stats["unsynced_ticks"] = static_cast<double>(s.unsynced_ticks);
+      }
       health.invalid = s.invalid;
       b.publishHealth(health, std::chrono::duration<double>(now - started).count());
     }
@@ -139,6 +184,13 @@ int main(int argc, char** argv) {
   spdlog::info("planner stopping: {} ticks ({:.2f} Hz, mean {:.2f} ms), {} fallbacks",
                node.value().stats().ticks, node.value().stats().ticks / std::max(up_s, 1e-9),
                ticks ? plan_ms_sum / ticks : 0.0, node.value().stats().fallbacks);
+  if (const OccupancyMirror* m = node.value().occupancy()) {
+    spdlog::info(
+        "planner occupancy: {} deltas, {} gaps, {} mapper restarts, {} keyframes, {} invalid; {} ticks out "
+        "of sync",
+        m->stats().deltas, m->stats().gaps, m->stats().restarts, m->stats().keyframes, m->stats().invalid,
+        node.value().stats().unsynced_ticks);
+  }
   spdlog::info("planner latency: {}", latencySummary(health));
   if (!health.faults.empty()) spdlog::info("planner injected faults: {}", faultSummary(health));
   return 0;

@@ -26,8 +26,18 @@ Result<PlannerNode> PlannerNode::create(const PlannerNodeConfig& config) {
   Result<edt::MultiresEdt> field =
       edt::MultiresEdt::create(occupancy::parseGridSpec(config.map).value().options.grid, opt);
   if (!field) return field.status();
+  // The safe stop asks the field what has been seen free: only the occupancy knows.
+  const auto* rh = dynamic_cast<const planning::RecedingHorizonPlanner*>(p.value().get());
+  std::unique_ptr<OccupancyMirror> mirror;
+  if (rh != nullptr && rh->options().safe_stop) {
+    OccupancyMirrorConfig mc;
+    mc.map = config.map;
+    Result<OccupancyMirror> m = OccupancyMirror::create(mc);
+    if (!m) return m.status();
+    mirror = std::make_unique<OccupancyMirror>(std::move(m).value());
+  }
   return PlannerNode(config, std::move(p).value(),
-                     std::make_unique<edt::MultiresEdt>(std::move(field).value()));
+                     std::make_unique<edt::MultiresEdt>(std::move(field).value()), std::move(mirror));
 }
 
 Status PlannerNode::fail(const Status& s) {
@@ -66,6 +76,18 @@ Status PlannerNode::onEdtUpdate(const msg::EdtUpdate& message, const std::vector
   return Status::ok();
 }
 
+Status PlannerNode::onMapDelta(const msg::MapDelta& message) {
+  if (mirror_ == nullptr) return Status::ok();
+  if (Status s = mirror_->onDelta(message); !s) return fail(s);
+  return Status::ok();
+}
+
+Status PlannerNode::onMapKeyframe(const msg::MapKeyframe& message, const std::vector<std::uint8_t>* bulk) {
+  if (mirror_ == nullptr) return Status::ok();
+  if (Status s = mirror_->onKeyframe(message, bulk); !s) return fail(s);
+  return Status::ok();
+}
+
 Status PlannerNode::onOdometry(const msg::Odometry& message) {
   Result<messages::OdometryData> o = messages::fromProto(message);
   if (!o) return fail(o.status());
@@ -92,6 +114,10 @@ Status PlannerNode::onGoal(const msg::Goal& message) {
 std::optional<msg::Trajectory> PlannerNode::tick() {
   if (!odometry_ || !reference_) return std::nullopt;
   const planning::VehicleState state{odometry_->time_s, odometry_->position_m, odometry_->velocity_m_s};
+  if (mirror_ != nullptr) {
+    view_.setOccupancy(mirror_->synced() ? &mirror_->grid() : nullptr);
+    if (!mirror_->synced()) ++stats_.unsynced_ticks;
+  }
   Result<planning::TickReport> r = planner_->tick(state, view_, *reference_);
   if (!r) {
     (void)fail(r.status());

@@ -2,13 +2,17 @@
 // The planner service's logic: the latest distance field (a copy of the EDT service's distances), the
 // latest odometry and the goal; a replanning tick makes a trajectory message, the spline the controller
 // flies from the tick on (planning::controllerUpdate). Any planning::Planner works behind it (ewok,
-// guided; a user's own through the same topics).
+// guided, safe; a user's own through the same topics). A planner with a safe stop (safe) also needs the
+// occupancy, to know which space has been seen free: the node then keeps a mirror of the mapper's grid
+// from the map deltas and keyframes the EDT takes too (OccupancyMirror), and hands it to the planner's
+// field only while it is in sync.
 
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
 
+#include "mirror/occupancy_mirror.h"
 #include "scrollgrid/edt/edt_field.h"
 #include "scrollgrid/edt/multires_edt.h"
 #include "scrollgrid/messages.pb.h"
@@ -31,6 +35,7 @@ struct PlannerNodeStats {
   std::uint64_t patches = 0;          // of the fields, applied as a patch
   std::uint64_t skipped_patches = 0;  // patches without their base (an update was missed, or the EDT
                                       // restarted: another epoch)
+  std::uint64_t unsynced_ticks = 0;   // ticks needing the occupancy while the mirror was out of sync
   std::string last_fallback = "none";
   std::string last_error;
 };
@@ -49,6 +54,15 @@ class PlannerNode {
   std::uint64_t edtSeq() const { return edt_seq_; }
   std::uint64_t edtEpoch() const { return edt_epoch_; }
   const edt::MultiresEdt& field() const { return *field_; }
+  // The occupancy mirror, kept only when the planner has a safe stop (needsOccupancy()); without one,
+  // deltas and keyframes are ignored. Invalid ones are refused and counted (OccupancyMirror::onDelta).
+  bool needsOccupancy() const { return mirror_ != nullptr; }
+  Status onMapDelta(const msg::MapDelta& message);
+  Status onMapKeyframe(const msg::MapKeyframe& message, const std::vector<std::uint8_t>* bulk = nullptr);
+  // The mirror is in sync with the mapper (a keyframe imported, no gap since, the same mapper epoch).
+  // Ticks while it is not (counted: unsynced_ticks) see nothing as seen free, so a safe planner brakes.
+  bool occupancySynced() const { return mirror_ != nullptr && mirror_->synced(); }
+  const OccupancyMirror* occupancy() const { return mirror_.get(); }
   Status onOdometry(const msg::Odometry& message);
   // A new reference, and the velocity limit: the goal's max_velocity_m_s, at most the configured one. A
   // goal whose limit the planner refuses is rejected (counted), and the planner keeps the last one.
@@ -62,13 +76,18 @@ class PlannerNode {
 
  private:
   PlannerNode(const PlannerNodeConfig& config, std::unique_ptr<planning::Planner> planner,
-              std::unique_ptr<edt::MultiresEdt> field)
-      : config_(config), planner_(std::move(planner)), field_(std::move(field)), view_(*field_) {}
+              std::unique_ptr<edt::MultiresEdt> field, std::unique_ptr<OccupancyMirror> mirror)
+      : config_(config),
+        planner_(std::move(planner)),
+        field_(std::move(field)),
+        mirror_(std::move(mirror)),
+        view_(*field_) {}
   Status fail(const Status& s);
 
   PlannerNodeConfig config_;
   std::unique_ptr<planning::Planner> planner_;
   std::unique_ptr<edt::MultiresEdt> field_;  // distances only (importState); stable for view_
+  std::unique_ptr<OccupancyMirror> mirror_;  // null unless the planner has a safe stop
   edt::EdtField view_;
   std::optional<messages::OdometryData> odometry_;  // the latest, decoded
   std::int64_t field_stamp_ns_ = 0;                 // of the newest image the field reflects

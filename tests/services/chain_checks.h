@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "chain/node_chain.h"
+#include "scrollgrid/grid/box.h"
 
 namespace scrollgrid::services {
 
@@ -34,6 +35,22 @@ inline void expectMirrorsMapper(const NodeChain& p) {
   const SyncCheck c = p.checkSync();
   EXPECT_EQ(c.state_differences, 0);
   EXPECT_LT(c.max_distance_error_m, 1e-5);
+}
+
+// Active cells whose state differs between two grids (a mirror and the mapper's); -1 when they are at
+// different offsets.
+inline long long stateDifferences(const occupancy::OccupancyGrid& a, const occupancy::OccupancyGrid& b) {
+  const grid::Geometry& geo = b.geometry();
+  for (int l = 0; l < geo.numLevels(); ++l) {
+    if (a.geometry().offset(l) != geo.offset(l)) return -1;
+  }
+  long long n = 0;
+  for (int l = 0; l < geo.numLevels(); ++l) {
+    grid::forEachCell(grid::windowBox(geo.offset(l), geo.dims()), [&](const grid::Index3& v) {
+      if (geo.isActive(l, v) && a.state(l, v) != b.state(l, v)) ++n;
+    });
+  }
+  return n;
 }
 
 // The planner's copy of the field equals the EDT's on every active cell.

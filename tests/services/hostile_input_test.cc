@@ -80,12 +80,12 @@ TEST(HostileInput, EdtRefusesBadDeltasAndKeyframesAndStaysInSync) {
     EXPECT_EQ(e.stats().invalid, invalid + 1) << i;
   }
   // A duplicate of the last delta is ignored and counted, not applied twice.
-  const std::uint64_t duplicates = e.stats().duplicates;
+  const std::uint64_t duplicates = e.mirrorStats().duplicates;
   msg::MapDelta again = delta;
   again.set_delta_seq(e.lastDeltaSeq());
   again.set_mapper_epoch(1);
   EXPECT_TRUE(e.onDelta(again).isOk());
-  EXPECT_EQ(e.stats().duplicates, duplicates + 1);
+  EXPECT_EQ(e.mirrorStats().duplicates, duplicates + 1);
   while (p.frame() < 60) p.step();
   ASSERT_FALSE(e.needsKeyframe());
   (void)e.update();

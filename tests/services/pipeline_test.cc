@@ -3,6 +3,9 @@
 // deltas, planner 2 Hz). The EDT's mirror and distances are compared with a batch EDT of the mapper's
 // grid, with and without lost messages.
 
+#include <cstdio>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "chain_checks.h"
@@ -20,7 +23,7 @@ TEST(Pipeline, FliesToTheGoalWithTheEdtAtItsOwnRate) {
   NodeChain p = NodeChain::create(smallChain(0.03, 2)).value();
   const ChainReport& r = p.run();
   EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess) << sim::toString(r.outcome);
-  EXPECT_EQ(p.edt().stats().gaps, 0u);
+  EXPECT_EQ(p.edt().mirrorStats().gaps, 0u);
   EXPECT_EQ(p.edt().stats().invalid, 0u);
   EXPECT_EQ(p.mapper().stats().invalid, 0u);
   EXPECT_EQ(r.rejected, 0u);
@@ -29,6 +32,30 @@ TEST(Pipeline, FliesToTheGoalWithTheEdtAtItsOwnRate) {
   EXPECT_TRUE(r.resync_s.empty());
   (void)p.edt().update();
   expectMirrorsMapper(p);
+}
+
+// The safe planner as the pipeline's planner: its occupancy mirror kept from the map deltas and
+// keyframes, the camera turned along the flight (sim yaw_along_velocity), in the chain's default forest.
+// It reaches the goal, its mirror in sync and equal to the mapper's grid.
+TEST(Pipeline, SafePlannerFliesToTheGoalOnItsOccupancyMirror) {
+  ChainConfig c = smallChain(0.03, 2);
+  c.planner.planner = "safe";
+  c.sim.yaw_along_velocity = true;
+  NodeChain p = NodeChain::create(c).value();
+  const ChainReport& r = p.run();
+  std::printf(
+      "[ flight   ] safe: %s after %.1f s, %llu of %llu ticks braking, %llu out of sync, clearance %.2f m\n",
+      std::string(sim::toString(r.outcome)).c_str(), r.time_s,
+      static_cast<unsigned long long>(r.fallback_ticks), static_cast<unsigned long long>(r.ticks),
+      static_cast<unsigned long long>(p.planner().stats().unsynced_ticks),
+      p.sim().metrics().min_tree_clearance_m);
+  EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess) << sim::toString(r.outcome);
+  EXPECT_EQ(r.rejected, 0u);
+  ASSERT_TRUE(p.planner().needsOccupancy());
+  EXPECT_TRUE(p.planner().occupancySynced());
+  EXPECT_EQ(p.planner().occupancy()->stats().gaps, 0u);
+  EXPECT_EQ(p.planner().occupancy()->stats().keyframes, 1u);
+  EXPECT_EQ(stateDifferences(p.planner().occupancy()->grid(), p.mapper().grid()), 0);
 }
 
 // Successive forests in one clock (the soak's world): each starts where the vehicle ended the last one,
@@ -55,7 +82,7 @@ TEST(Pipeline, SuccessiveForestsAreFlownInOneClock) {
     EXPECT_GT(runs[k].mission.goal_m.x(), runs[k - 1].mission.goal_m.x() + 10.0);
   }
   EXPECT_EQ(p.sim().goalSeq(), 4u);
-  EXPECT_EQ(p.edt().stats().gaps, 0u);
+  EXPECT_EQ(p.edt().mirrorStats().gaps, 0u);
   EXPECT_EQ(p.edt().stats().batches, 1u);
   EXPECT_EQ(r.rejected, 0u);
   (void)p.edt().update();
@@ -216,7 +243,7 @@ TEST(Pipeline, PlannerKeepsTheFieldWithAndWithoutScrollsSentAhead) {
     }
     EXPECT_EQ(p.edt().stats().held > 0, ahead);
     EXPECT_EQ(p.planner().stats().skipped_patches, 0u);
-    EXPECT_EQ(p.edt().stats().gaps, 0u);
+    EXPECT_EQ(p.edt().mirrorStats().gaps, 0u);
     (void)p.edt().update();
     expectMirrorsMapper(p);
   }
@@ -289,16 +316,16 @@ TEST(Pipeline, EdtResynchronisesAfterLostDeltas) {
   while (p.frame() < 20 * 12) {
     p.step();
     // In sync again after gaps: the mirror and the distances equal the mapper's.
-    if (p.timeS() >= 7.0 && !p.edt().needsKeyframe() && p.edt().stats().gaps > last_gaps) {
+    if (p.timeS() >= 7.0 && !p.edt().needsKeyframe() && p.edt().mirrorStats().gaps > last_gaps) {
       (void)p.edt().update();
       expectMirrorsMapper(p);
       compared_after_resync = true;
-      last_gaps = p.edt().stats().gaps;
+      last_gaps = p.edt().mirrorStats().gaps;
     }
   }
   EXPECT_GT(p.report().injected.at("map_delta").dropped, 10u);
-  EXPECT_GT(p.edt().stats().gaps, 0u);
-  EXPECT_GT(p.edt().stats().keyframes, 1u);
+  EXPECT_GT(p.edt().mirrorStats().gaps, 0u);
+  EXPECT_GT(p.edt().mirrorStats().keyframes, 1u);
   EXPECT_FALSE(p.report().resync_s.empty());
   EXPECT_TRUE(compared_after_resync);
   ASSERT_FALSE(p.edt().needsKeyframe());
@@ -316,7 +343,7 @@ TEST(Pipeline, EdtFollowsARestartedMapper) {
     }
     p.step();
   }
-  EXPECT_EQ(p.edt().stats().restarts, 1u);
+  EXPECT_EQ(p.edt().mirrorStats().restarts, 1u);
   ASSERT_FALSE(p.edt().needsKeyframe());
   (void)p.edt().update();
   expectMirrorsMapper(p);

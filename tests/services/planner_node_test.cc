@@ -1,11 +1,15 @@
 // The planner service's node (services/planner/planner_node.h): the velocity limit of the goal and the
-// configuration, and the EDT's epoch, which keeps a restarted EDT's patches off the previous one's field.
+// configuration, the EDT's epoch, which keeps a restarted EDT's patches off the previous one's field, and
+// the safe planner's occupancy mirror, which it uses only while in sync with the mapper.
 
 #include "planner/planner_node.h"
 
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <string>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -179,6 +183,167 @@ TEST(PlannerNode, APatchOfARestartedEdtIsNotAppliedToThePreviousOnesField) {
   EXPECT_FALSE(sut.behind());
   EXPECT_EQ(sut.edtEpoch(), 200u);
   EXPECT_EQ(differences(sut, second), 0);
+}
+
+// The sim, the mapper, an EDT and a safe planner run by hand, so that map deltas and keyframes can be kept
+// from the planner's mirror while the EDT gets all of them.
+class SafeRig {
+ public:
+  SafeRig()
+      : sim_(SimNode::create(world()).value()),
+        mapper_(MapperNode::create({}).value()),
+        edt_(EdtNode::create({}).value()) {
+    PlannerNodeConfig pc;
+    pc.planner = "safe";
+    pc.deterministic = true;
+    planner_.emplace(PlannerNode::create(pc).value());
+    EXPECT_TRUE(planner_->onGoal(sim_.goal(0)).isOk());
+  }
+  static SimNodeConfig world() {
+    SimNodeConfig c = smallWorld(0.03, 2);
+    c.yaw_along_velocity = true;
+    return c;
+  }
+  PlannerNode& planner() { return *planner_; }
+  const MapperNode& mapper() const { return mapper_; }
+  SimNode& sim() { return sim_; }
+  int frameIndex() const { return frame_; }
+  // Of the trajectories since the last call: how many there were and how many braked.
+  std::pair<int, int> takeTicks() { return {std::exchange(ticks_, 0), std::exchange(braking_, 0)}; }
+
+  // One camera frame (EDT every second, replanning every tenth). The planner gets the delta unless
+  // drop_delta, and a keyframe only when keyframes_to_planner.
+  void frame(bool drop_delta = false, bool keyframes_to_planner = true) {
+    sim_.advanceTo(frame_ / 20.0);
+    EXPECT_TRUE(planner_->onOdometry(sim_.odometry()).isOk());
+    Result<MapperOutput> out = mapper_.onDisparity(sim_.renderDisparity());
+    ASSERT_TRUE(out.isOk()) << out.status().message();
+    EXPECT_TRUE(edt_.onDelta(out.value().delta).isOk());
+    if (!drop_delta) {
+      EXPECT_TRUE(planner_->onMapDelta(out.value().delta).isOk());
+    }
+    if (out.value().keyframe_due || edt_.needsKeyframe()) {
+      const msg::MapKeyframe k = mapper_.keyframe(out.value().delta.header().stamp_ns());
+      EXPECT_TRUE(edt_.onKeyframe(k).isOk());
+      if (keyframes_to_planner) {
+        EXPECT_TRUE(planner_->onMapKeyframe(k).isOk());
+      }
+    }
+    if (frame_ % 2 == 0) {
+      if (planner_->needsFullField()) edt_.requestFullField();
+      if (std::optional<msg::EdtUpdate> u = edt_.update()) {
+        EXPECT_TRUE(planner_->onEdtUpdate(*u).isOk());
+      }
+    }
+    if (frame_ % 10 == 0) {
+      if (std::optional<msg::Trajectory> tr = planner_->tick()) {
+        ++ticks_;
+        if (tr->fallback() != "none") ++braking_;
+        EXPECT_TRUE(sim_.onTrajectory(*tr).isOk());
+      }
+    }
+    ++frame_;
+  }
+
+ private:
+  SimNode sim_;
+  MapperNode mapper_;
+  EdtNode edt_;
+  std::optional<PlannerNode> planner_;
+  int frame_ = 0, ticks_ = 0, braking_ = 0;
+};
+
+// Only the safe planner keeps a mirror; the others ignore map messages.
+TEST(PlannerNode, OnlyAPlannerWithASafeStopMirrorsTheOccupancy) {
+  for (const char* planner : {"ewok", "guided", "safe"}) {
+    PlannerNodeConfig c;
+    c.planner = planner;
+    EXPECT_EQ(PlannerNode::create(c).value().needsOccupancy(), std::string(planner) == "safe") << planner;
+  }
+}
+
+// The mirror follows the deltas from the first keyframe on, equal to the mapper's grid; a lost delta takes
+// it out of sync until the next keyframe, after which it equals the mapper's grid again. Bad messages are
+// refused and counted, and change nothing.
+TEST(PlannerNode, OccupancyMirrorFollowsDeltasAndResynchronisesAfterAGap) {
+  SafeRig rig;
+  PlannerNode& sut = rig.planner();
+  ASSERT_TRUE(sut.needsOccupancy());
+  while (!sut.occupancySynced() && rig.frameIndex() < 40) rig.frame();
+  ASSERT_TRUE(sut.occupancySynced());
+  EXPECT_EQ(sut.occupancy()->stats().keyframes, 1u);
+  while (rig.frameIndex() < 50) rig.frame();
+  EXPECT_EQ(stateDifferences(sut.occupancy()->grid(), rig.mapper().grid()), 0);
+  EXPECT_GT(sut.occupancy()->stats().deltas, 20u);
+
+  // Invalid deltas and keyframes: refused, counted, the mirror still in sync and equal.
+  msg::MapDelta bad_delta;
+  {
+    MapperNode probe = MapperNode::create({}).value();
+    msg::Disparity image = rig.sim().renderDisparity();
+    bad_delta = probe.onDisparity(image).value().delta;
+    msg::MapKeyframe bad_key = probe.keyframe(image.header().stamp_ns());
+    bad_key.mutable_cells()->pop_back();
+    const std::uint64_t invalid = sut.stats().invalid;
+    EXPECT_FALSE(sut.onMapKeyframe(bad_key).isOk());
+    EXPECT_EQ(sut.stats().invalid, invalid + 1);
+  }
+  bad_delta.mutable_config()->set_finest_cell_m(std::numeric_limits<double>::quiet_NaN());
+  const std::uint64_t invalid = sut.stats().invalid;
+  EXPECT_FALSE(sut.onMapDelta(bad_delta).isOk());
+  EXPECT_EQ(sut.stats().invalid, invalid + 1);
+  EXPECT_EQ(sut.occupancy()->stats().invalid, 2u);
+  EXPECT_TRUE(sut.occupancySynced());
+
+  rig.frame(/*drop_delta=*/true);
+  rig.frame();  // the next delta shows the gap
+  EXPECT_FALSE(sut.occupancySynced());
+  EXPECT_EQ(sut.occupancy()->stats().gaps, 1u);
+  const int lost_at = rig.frameIndex();
+  while (!sut.occupancySynced() && rig.frameIndex() < lost_at + 40) rig.frame();
+  ASSERT_TRUE(sut.occupancySynced());
+  EXPECT_LE(rig.frameIndex() - lost_at, 20);  // the next periodic keyframe (one a second)
+  EXPECT_EQ(sut.occupancy()->stats().keyframes, 2u);
+  EXPECT_EQ(stateDifferences(sut.occupancy()->grid(), rig.mapper().grid()), 0);
+  rig.frame();
+  EXPECT_EQ(stateDifferences(sut.occupancy()->grid(), rig.mapper().grid()), 0);
+}
+
+// Without a mirror in sync nothing counts as seen free, not even the take-off volume: the safe planner
+// brakes on every tick and the vehicle stays at the start while the keyframes are kept from the planner;
+// once the mirror is in sync it flies. A gap later in the flight brakes it again until the next keyframe.
+TEST(PlannerNode, SafePlannerCommitsMotionOnlyWhileItsOccupancyMirrorIsInSync) {
+  SafeRig rig;
+  PlannerNode& sut = rig.planner();
+  const Eigen::Vector3d start = rig.sim().state().position_m;
+  while (rig.frameIndex() < 80) rig.frame(false, /*keyframes_to_planner=*/false);  // 4 s
+  auto [ticks, braking] = rig.takeTicks();
+  EXPECT_FALSE(sut.occupancySynced());
+  EXPECT_EQ(ticks, 8);
+  EXPECT_EQ(braking, ticks);
+  EXPECT_EQ(sut.stats().unsynced_ticks, 8u);
+  EXPECT_LT((rig.sim().state().position_m - start).norm(), 0.05);
+
+  while (rig.frameIndex() < 240) rig.frame();  // 8 s more, keyframes delivered
+  std::tie(ticks, braking) = rig.takeTicks();
+  EXPECT_TRUE(sut.occupancySynced());
+  EXPECT_EQ(sut.stats().unsynced_ticks, 10u);  // and the ticks at 4 and 4.5 s, before the keyframe at 5 s
+  EXPECT_LT(braking, ticks / 2);
+  const Eigen::Vector3d flying = rig.sim().state().position_m;
+  EXPECT_GT((flying - start).norm(), 3.0);
+
+  // A lost delta and no keyframe: every tick brakes, counted.
+  rig.frame(/*drop_delta=*/true, false);
+  rig.frame(false, false);  // its delta shows the gap
+  ASSERT_FALSE(sut.occupancySynced());
+  while (rig.frameIndex() % 10 != 1) rig.frame(false, false);  // up to the first tick out of sync
+  (void)rig.takeTicks();
+  const std::uint64_t unsynced = sut.stats().unsynced_ticks;
+  for (int k = 0; k < 40; ++k) rig.frame(false, false);
+  std::tie(ticks, braking) = rig.takeTicks();
+  EXPECT_EQ(ticks, 4);
+  EXPECT_EQ(braking, ticks);
+  EXPECT_EQ(sut.stats().unsynced_ticks, unsynced + 4);
 }
 
 }  // namespace

@@ -21,6 +21,20 @@ inline void addTreesOption(CLI::App* cmd, sim::TreeKind* kind) {
       ->default_str("mesh");
 }
 
+// --yaw auto|heading|velocity: where the camera looks (FlightConfig::yaw_along_velocity). auto: along the
+// velocity for the safe planner, whose stops must lie in space the camera has seen, else along the
+// mission's heading (the thesis's experiments).
+inline void addYawOption(CLI::App* cmd, std::string* yaw) {
+  cmd->add_option("--yaw", *yaw,
+                  "Camera heading: velocity (turns towards the flight) | heading (the mission's) | auto "
+                  "(velocity for the safe planner, else heading)")
+      ->check(CLI::IsMember({"auto", "heading", "velocity"}))
+      ->capture_default_str();
+}
+inline bool yawAlongVelocity(const std::string& yaw, const std::string& planner) {
+  return yaw == "velocity" || (yaw == "auto" && planner == "safe");
+}
+
 // Each registers its subcommand on app and sets *run to the function that executes it (returns the exit
 // code).
 void addMemoryCommand(CLI::App& app, std::function<int()>* run);

@@ -22,6 +22,7 @@ namespace {
 struct FlyOptions {
   flight::FlightConfig config;
   std::string camera = "noisy";
+  std::string yaw = "auto";
   std::string out = "results/fly";
   bool quiet = false;
 };
@@ -102,6 +103,7 @@ int runFly(FlyOptions& o) {
     return 2;
   }
   o.config.camera.mode = mode.value();
+  o.config.yaw_along_velocity = yawAlongVelocity(o.yaw, o.config.planner);
   if (Status s = o.config.validate(); !s) {
     std::fprintf(stderr, "fly: %s\n", s.message().c_str());
     return 2;
@@ -254,8 +256,7 @@ void addFlyCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(0.1, 50.0));
   cmd->add_flag("--delay-plans", c.delay_plans, "Commit each plan after its measured compute time");
-  cmd->add_flag("--yaw-along-velocity", c.yaw_along_velocity,
-                "Turn the camera towards the direction of flight (default: the mission's heading)");
+  addYawOption(cmd, &o.yaw);
   cmd->add_option("--robot-radius", c.monitor.robot_radius_m, "Collision radius of the outcome, m")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 5.0));

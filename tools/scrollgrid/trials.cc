@@ -23,6 +23,7 @@ namespace {
 struct TrialsOptions {
   flight::TrialsConfig config;
   std::string camera = "noisy";
+  std::string yaw = "auto";
   std::string out = "results/trials";
   bool resume = false;
 };
@@ -41,6 +42,7 @@ int runTrialsCommand(TrialsOptions& o) {
     return 2;
   }
   o.config.flight.camera.mode = mode.value();
+  o.config.flight.yaw_along_velocity = yawAlongVelocity(o.yaw, o.config.flight.planner);
   if (!o.config.worlds.empty()) o.config.forests = static_cast<int>(o.config.worlds.size());
   // Every world file is read before anything is flown: a bad one is refused whole.
   for (const std::string& w : o.config.worlds) {
@@ -156,8 +158,7 @@ void addTrialsCommand(CLI::App& app, std::function<int()>* run) {
       ->capture_default_str()
       ->check(CLI::Range(1, 256));
   cmd->add_flag("--delay-plans", c.flight.delay_plans, "Commit each plan after its measured compute time");
-  cmd->add_flag("--yaw-along-velocity", c.flight.yaw_along_velocity,
-                "Turn the camera towards the direction of flight (default: the mission's heading)");
+  addYawOption(cmd, &o.yaw);
   cmd->add_option("--robot-radius", c.flight.monitor.robot_radius_m,
                   "Collision radius of the outcome, m (REFERENCE.md: 0.35; report 0.25 and 0.5 too)")
       ->capture_default_str()

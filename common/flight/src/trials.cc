@@ -82,6 +82,7 @@ std::string campaignText(const TrialsConfig& c) {
     << jsonNumber(f.plan_rate_hz) << "\nreference_speed_fraction " << jsonNumber(f.reference_speed_fraction)
     << "\ndelay_plans " << (f.delay_plans ? 1 : 0) << "\nrobot_radius_m "
     << jsonNumber(f.monitor.robot_radius_m) << "\n";
+  if (f.yaw_along_velocity) o << "yaw velocity\n";  // only then: older campaigns stay the same campaign
   return o.str();
 }
 

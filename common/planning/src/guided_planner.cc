@@ -37,11 +37,13 @@ GuidedOptions GuidedOptions::safe() {
   o.planner.safe_stop = true;
   // The robot radius, 0.35 m, and 0.10 m of tracking (docs/PLANNING.md, "Margin").
   o.planner.stop_margin_m = 0.45;
-  // The optimiser and the search keep about the distance the stop check needs: its margin from the cells'
-  // volumes, which the EDT (between cell centres) reads up to sqrt(3)/2 cell farther, 0.13 m at 0.15 m
-  // cells; the search may leave the line's height by 1 m (under and over crowns).
+  // The optimiser keeps about the distance the stop check needs: its margin from the cells' volumes, which
+  // the EDT (between cell centres) reads up to sqrt(3)/2 cell farther, 0.13 m at 0.15 m cells. The search
+  // blocks only what is nearer than the margin and a little (its cost prefers 1 m): blocking more than the
+  // vehicle may fly closes the way back out of pockets it entered (docs/results/safe_planner.md). It may
+  // leave the line's height by 1 m (under and over crowns).
   o.planner.cost.collision_threshold_m = 0.65;
-  o.search.clearance_m = 0.6;
+  o.search.clearance_m = 0.5;
   o.search.vertical_margin_m = 1.0;
   o.route_range_m = 12.0;
   // Missions start at least 2 m from every tree (sim::MissionParams::min_clearance_m): the space the

@@ -173,10 +173,10 @@ int runFly(FlyOptions& o) {
                 c.max_velocity_m_s, std::string(sim::toString(m.outcome)).c_str());
   std::ofstream path_csv(fs::path(o.out) / "path.csv"), trees_csv(fs::path(o.out) / "trees.csv"),
       json(fs::path(o.out) / "summary.json");
-  path_csv << "time_s,x_m,y_m,z_m\n";
+  path_csv << "time_s,x_m,y_m,z_m,tracking_error_m\n";
   for (std::size_t k = 0; k < r.path_m.size(); ++k) {
     path_csv << k / c.camera_rate_hz << ',' << r.path_m[k].x() << ',' << r.path_m[k].y() << ','
-             << r.path_m[k].z() << '\n';
+             << r.path_m[k].z() << ',' << r.tracking_error_m[k] << '\n';
   }
   std::ofstream ticks_csv(fs::path(o.out) / "ticks.csv");
   ticks_csv << "time_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,field_distance_m,true_clearance_m,fallback,"

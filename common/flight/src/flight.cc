@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <ostream>
 #include <utility>
@@ -185,8 +186,10 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
     advanceTo(t);
     const sim::Odometry& odom = vehicle.value().odometry();
     out.path_m.push_back(odom.position_m);
+    out.tracking_error_m.push_back(std::numeric_limits<double>::quiet_NaN());
     if (!executed.empty()) {
       const double e = (odom.position_m - executed.sample(t).position_m).norm();
+      out.tracking_error_m.back() = e;
       sum_tracking += e;
       ++tracked;
       out.max_tracking_error_m = std::max(out.max_tracking_error_m, e);

@@ -105,8 +105,10 @@ struct FlightResult {
   double max_tracking_error_m = 0.0;
   StepTimes times;
   std::vector<Eigen::Vector3d> path_m;  // vehicle positions at the camera rate
-  std::vector<GridExtent> extents;      // at every replanning tick
-  std::vector<TickRecord> tick_log;     // every replanning tick
+  std::vector<double>
+      tracking_error_m;              // per path_m sample: distance to the committed spline (NaN before it)
+  std::vector<GridExtent> extents;   // at every replanning tick
+  std::vector<TickRecord> tick_log;  // every replanning tick
 
   bool success() const { return run.outcome == sim::RunOutcome::kSuccess; }
 };

@@ -127,5 +127,28 @@ TEST(FaultedFlight, PlannerSwapUnderFaultsKeepsTheVehicleSafe) {
   EXPECT_GT(p.planner().stats().patches, 0u);
 }
 
+// The safe planner's occupancy mirror under lost map deltas (30 % from 2 s to 8 s, the same losses as
+// the EDT's): it loses sync on the gaps, brakes meanwhile, resynchronises from the keyframes, and the
+// vehicle reaches the goal with the mirror equal to the mapper's grid.
+TEST(FaultedFlight, SafePlannerMirrorResynchronisesAfterLostDeltas) {
+  ChainConfig c = faultedChain("map_delta", kModes[1], 11);
+  c.planner.planner = "safe";
+  c.sim.yaw_along_velocity = true;
+  NodeChain p = NodeChain::create(c).value();
+  const ChainReport& r = p.run();
+  const MirrorStats& m = p.planner().occupancy()->stats();
+  std::printf(
+      "[ flight   ] safe       map_delta drop30: %s; mirror: %llu gaps, %llu keyframes, %llu ticks out of "
+      "sync\n",
+      describe(r).c_str(), static_cast<unsigned long long>(m.gaps),
+      static_cast<unsigned long long>(m.keyframes),
+      static_cast<unsigned long long>(p.planner().stats().unsynced_ticks));
+  EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess) << describe(r);
+  EXPECT_GT(m.gaps, 0u);
+  EXPECT_GT(m.keyframes, 1u);
+  EXPECT_TRUE(p.planner().occupancySynced());
+  EXPECT_EQ(stateDifferences(p.planner().occupancy()->grid(), p.mapper().grid()), 0);
+}
+
 }  // namespace
 }  // namespace scrollgrid::services

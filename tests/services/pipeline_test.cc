@@ -43,10 +43,13 @@ TEST(Pipeline, SafePlannerFliesToTheGoalOnItsOccupancyMirror) {
   c.sim.yaw_along_velocity = true;
   NodeChain p = NodeChain::create(c).value();
   const ChainReport& r = p.run();
+  const Eigen::Vector3d at = p.sim().state().position_m;
   std::printf(
-      "[ flight   ] safe: %s after %.1f s, %llu of %llu ticks braking, %llu out of sync, clearance %.2f m\n",
-      std::string(sim::toString(r.outcome)).c_str(), r.time_s,
-      static_cast<unsigned long long>(r.fallback_ticks), static_cast<unsigned long long>(r.ticks),
+      "[ flight   ] safe: %s after %.1f s at (%.1f, %.1f, %.1f), %.1f m from the goal, %llu of %llu ticks "
+      "braking, %llu out of sync, clearance %.2f m\n",
+      std::string(sim::toString(r.outcome)).c_str(), r.time_s, at.x(), at.y(), at.z(),
+      (p.sim().mission().goal_m - at).norm(), static_cast<unsigned long long>(r.fallback_ticks),
+      static_cast<unsigned long long>(r.ticks),
       static_cast<unsigned long long>(p.planner().stats().unsynced_ticks),
       p.sim().metrics().min_tree_clearance_m);
   EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess) << sim::toString(r.outcome);

@@ -45,6 +45,9 @@ GuidedOptions GuidedOptions::safe() {
   o.planner.cost.collision_threshold_m = 0.65;
   o.search.clearance_m = 0.5;
   o.search.vertical_margin_m = 1.0;
+  // The optimiser keeps below the same height (a flight ceiling 1 m above the line): the crowns' thin
+  // branches, which the map holds least well, fill the air above it (docs/results/safe_planner.md).
+  o.planner.ceiling_above_target_m = 1.0;
   o.route_range_m = 12.0;
   // Missions start at least 2 m from every tree (sim::MissionParams::min_clearance_m): the space the
   // climb to the line's height needs above the start is rarely seen by a camera looking ahead.

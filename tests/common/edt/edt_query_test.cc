@@ -260,7 +260,7 @@ double distanceToOccupiedBoxes(const occupancy::OccupancyGrid& grid, const Point
   return best;
 }
 
-// DistanceField::lowerBoundAt's promise for the planner's safety check: never above the true distance to
+// MultiresEdt::lowerBoundAt's promise, a conservative distance: never above the true distance to
 // the occupied volume, on random multiresolution grids (L = 1..3, both partial-offset parities) and
 // random points in them; and not far below it where the nearest obstacle lies in the finest level.
 TEST(EdtQuery, LowerBoundNeverExceedsTheDistanceToOccupiedVolumes) {

@@ -108,8 +108,8 @@ class MultiresEdt {
   // truncation distance (gradient zero) outside the outer window.
   double distanceAt(const Point3& p_m) const;
   double distanceAt(const Point3& p_m, Eigen::Vector3d* gradient) const;
-  // A lower bound of the distance from p to the volume of the nearest occupied cell (the planner's safety
-  // check, docs/EDT.md "Lower bound"): distanceAt less sqrt(3)/2 (r_q + r_j + [j > 0] r_j), where r_q is
+  // A lower bound of the distance from p to the volume of the nearest occupied cell (a conservative
+  // reading, docs/EDT.md "Lower bound"): distanceAt less sqrt(3)/2 (r_q + r_j + [j > 0] r_j), where r_q is
   // the cell of p's owner level (interpolation), j the finest level whose window holds the whole box of
   // half-width distanceAt(p) around p (the nearest obstacle's cell: its half-diagonal, and the
   // multiresolution error, zero when it lies in the finest level). Not below 0; 0 within a coarsest cell of

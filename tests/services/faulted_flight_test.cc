@@ -129,9 +129,7 @@ TEST(FaultedFlight, PlannerSwapUnderFaultsKeepsTheVehicleSafe) {
 
 // The safe planner's occupancy mirror under lost map deltas (30 % from 2 s to 8 s, the same losses as
 // the EDT's): it loses sync on the gaps, brakes meanwhile, resynchronises from the keyframes, and the
-// vehicle crosses the forest without collision with the mirror equal to the mapper's grid. It is not
-// asked to arrive: the safe planner often hovers a few metres short of the goal in the open air beyond
-// the trees, where the space above the camera is never seen free (docs/results/safe_planner.md).
+// vehicle reaches the goal with the mirror equal to the mapper's grid.
 TEST(FaultedFlight, SafePlannerMirrorResynchronisesAfterLostDeltas) {
   ChainConfig c = faultedChain("map_delta", kModes[1], 11);
   c.planner.planner = "safe";
@@ -142,15 +140,11 @@ TEST(FaultedFlight, SafePlannerMirrorResynchronisesAfterLostDeltas) {
   const Eigen::Vector3d at = p.sim().state().position_m;
   std::printf(
       "[ flight   ] safe       map_delta drop30: %s, ended at (%.1f, %.1f, %.1f), %.1f m from the goal; "
-      "mirror: "
-      "%llu gaps, %llu keyframes, %llu ticks out of sync\n",
+      "mirror: %llu gaps, %llu keyframes, %llu ticks out of sync\n",
       describe(r).c_str(), at.x(), at.y(), at.z(), (p.sim().mission().goal_m - at).norm(),
       static_cast<unsigned long long>(m.gaps), static_cast<unsigned long long>(m.keyframes),
       static_cast<unsigned long long>(p.planner().stats().unsynced_ticks));
-  EXPECT_NE(r.outcome, sim::RunOutcome::kCollision) << describe(r);
-  EXPECT_NE(r.outcome, sim::RunOutcome::kInProgress) << describe(r);
-  const double mission_m = p.sim().mission().distanceM();
-  EXPECT_LT((p.sim().mission().goal_m - at).norm(), 0.25 * mission_m) << "stopped inside the forest";
+  EXPECT_EQ(r.outcome, sim::RunOutcome::kSuccess) << describe(r);
   EXPECT_GT(m.gaps, 0u);
   EXPECT_GT(m.keyframes, 1u);
   EXPECT_TRUE(p.planner().occupancySynced());

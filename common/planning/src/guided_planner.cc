@@ -43,15 +43,15 @@ GuidedOptions GuidedOptions::safe() {
   // vehicle may fly closes the way back out of pockets it entered (docs/results/safe_planner.md). It may
   // leave the line's height by 1 m (under and over crowns).
   o.planner.cost.collision_threshold_m = 0.65;
-  // The velocity and acceleration terms weigh enough against the collision term (1e5) that a vehicle
-  // hovering inside the threshold is not driven by plans beyond its limits, each refused (9801 runs 8, 13
-  // and 16 hovered for minutes so; with 1e3 they arrive).
-  o.planner.cost.limit_weight = 1e3;
   o.search.clearance_m = 0.5;
   o.search.vertical_margin_m = 1.0;
   // The optimiser keeps below the same height (a flight ceiling 1 m above the line): the crowns' thin
   // branches, which the map holds least well, fill the air above it (docs/results/safe_planner.md).
   o.planner.ceiling_above_target_m = 1.0;
+  // The velocity and acceleration terms weigh enough against the collision term (1e5) that a vehicle
+  // hovering inside the threshold is not driven by plans beyond its limits, each refused (docs/results/
+  // safe_planner.md: with ewok's 1, vehicles hovered for minutes).
+  o.planner.cost.limit_weight = 1e3;
   o.route_range_m = 12.0;
   // Missions start at least 2 m from every tree (sim::MissionParams::min_clearance_m): the space the
   // climb to the line's height needs above the start is rarely seen by a camera looking ahead.

@@ -97,14 +97,7 @@ int main(int argc, char** argv) {
     for (const msg::MapKeyframe& k : takeMessages<msg::MapKeyframe>(keyframes, &health, &keyframe_msg_seq)) {
       if (!node.value().needsKeyframe()) continue;
       const std::vector<std::uint8_t>* payload = nullptr;
-      if (k.has_bulk()) {
-        if (Status s = b.getBulk(k.bulk(), &bulk); !s) {
-          spdlog::warn("dropped a keyframe: {}", s.message());
-          ++health.invalid;
-          continue;
-        }
-        payload = &bulk;
-      }
+      if (!b.payloadOf(k, &bulk, &health, "a keyframe", &payload)) continue;
       if (Status s = node.value().onKeyframe(k, payload); !s) {
         spdlog::warn("dropped a keyframe: {}", s.message());
       } else {

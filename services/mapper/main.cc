@@ -74,17 +74,11 @@ int main(int argc, char** argv) {
       node.value().requestKeyframe();
     }
     for (const msg::Disparity& d : takeMessages<msg::Disparity>(disparity, &health, &last_seq)) {
-      if (d.has_bulk()) {
-        if (Status s = b.getBulk(d.bulk(), &bulk); !s) {
-          ++health.invalid;
-          health.last_error = s.message();
-          spdlog::warn("dropped a disparity image: {}", s.message());
-          continue;
-        }
-      }
+      const std::vector<std::uint8_t>* payload = nullptr;
+      if (!b.payloadOf(d, &bulk, &health, "a disparity image", &payload)) continue;
       const auto t0 = std::chrono::steady_clock::now();
-      Result<MapperOutput> out = node.value().onDisparity(
-          d, d.has_bulk() ? &bulk : nullptr, [&](const msg::MapDelta& ahead) { b.publish(deltas, ahead); });
+      Result<MapperOutput> out =
+          node.value().onDisparity(d, payload, [&](const msg::MapDelta& ahead) { b.publish(deltas, ahead); });
       const double ms =
           std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       health.latency_ms["map_update"].add(ms);

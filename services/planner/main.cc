@@ -85,15 +85,7 @@ int main(int argc, char** argv) {
     }
     for (const msg::EdtUpdate& u : takeMessages<msg::EdtUpdate>(fields, &health, &field_seq)) {
       const std::vector<std::uint8_t>* payload = nullptr;
-      if (u.has_bulk()) {
-        if (Status s = b.getBulk(u.bulk(), &bulk); !s) {
-          ++health.invalid;
-          health.last_error = s.message();
-          spdlog::warn("dropped an EDT update: {}", s.message());
-          continue;
-        }
-        payload = &bulk;
-      }
+      if (!b.payloadOf(u, &bulk, &health, "an EDT update", &payload)) continue;
       const bool was_behind = node.value().behind();
       if (Status s = node.value().onEdtUpdate(u, payload); !s) {
         spdlog::warn("dropped an EDT update: {}", s.message());
@@ -109,15 +101,7 @@ int main(int argc, char** argv) {
       for (const msg::MapKeyframe& k : takeMessages<msg::MapKeyframe>(*keyframes, &health, &keyframe_seq)) {
         if (node.value().occupancySynced()) continue;
         const std::vector<std::uint8_t>* cells = nullptr;
-        if (k.has_bulk()) {
-          if (Status s = b.getBulk(k.bulk(), &bulk); !s) {
-            ++health.invalid;
-            health.last_error = s.message();
-            spdlog::warn("dropped a map keyframe: {}", s.message());
-            continue;
-          }
-          cells = &bulk;
-        }
+        if (!b.payloadOf(k, &bulk, &health, "a map keyframe", &cells)) continue;
         if (Status s = node.value().onMapKeyframe(k, cells); !s)
           spdlog::warn("dropped a map keyframe: {}", s.message());
       }

@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -141,6 +142,23 @@ class Bus {
   }
   // Reads a BulkRef's payload.
   Status getBulk(const msg::BulkRef& ref, std::vector<std::uint8_t>* out);
+  // The payload of a received message: nullptr when it has no bulk reference, else buffer with the bulk
+  // read into it. A bulk that cannot be read is counted (health.invalid, last_error) and logged as
+  // "dropped <what>: <why>", and the message is to be dropped: returns false.
+  template <class M>
+  bool payloadOf(const M& message, std::vector<std::uint8_t>* buffer, Health* health, std::string_view what,
+                 const std::vector<std::uint8_t>** payload) {
+    *payload = nullptr;
+    if (!message.has_bulk()) return true;
+    if (Status s = getBulk(message.bulk(), buffer); !s) {
+      ++health->invalid;
+      health->last_error = s.message();
+      spdlog::warn("dropped {}: {}", what, s.message());
+      return false;
+    }
+    *payload = buffer;
+    return true;
+  }
   // Publishes that failed, on all topics, since the bus was made.
   std::uint64_t publishFailures() const;
 

@@ -35,6 +35,25 @@ inline bool yawAlongVelocity(const std::string& yaw, const std::string& planner)
   return yaw == "velocity" || (yaw == "auto" && planner == "safe");
 }
 
+// --depth-filter auto|on|off: the mapper's filter of the disparities (FlightConfig::max_hit_range_m,
+// disparity_min_support). on: obstacles only within kFilterHitRangeM (farther points clear their ray up
+// to it), and isolated disparities (fewer than kFilterMinSupport agreeing neighbours) dropped: without it
+// the safe planner's route search and stops meet the phantom obstacles of a matcher's gross errors and
+// of spurious far matches in the sky (docs/results/safe_planner.md). auto: on for the safe planner, else
+// off (the thesis).
+inline constexpr double kFilterHitRangeM = 8.0;
+inline constexpr int kFilterMinSupport = 2;
+inline void addDepthFilterOption(CLI::App* cmd, std::string* filter) {
+  cmd->add_option("--depth-filter", *filter,
+                  "Mapper's disparity filter: on (obstacles within 8 m, isolated disparities dropped) | off "
+                  "| auto (on for the safe planner)")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+}
+inline bool depthFilterOn(const std::string& filter, const std::string& planner) {
+  return filter == "on" || (filter == "auto" && planner == "safe");
+}
+
 // Each registers its subcommand on app and sets *run to the function that executes it (returns the exit
 // code).
 void addMemoryCommand(CLI::App& app, std::function<int()>* run);

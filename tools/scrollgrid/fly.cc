@@ -23,6 +23,7 @@ struct FlyOptions {
   flight::FlightConfig config;
   std::string camera = "noisy";
   std::string yaw = "auto";
+  std::string depth_filter = "auto";
   std::string out = "results/fly";
   bool quiet = false;
 };
@@ -104,6 +105,10 @@ int runFly(FlyOptions& o) {
   }
   o.config.camera.mode = mode.value();
   o.config.yaw_along_velocity = yawAlongVelocity(o.yaw, o.config.planner);
+  if (depthFilterOn(o.depth_filter, o.config.planner)) {
+    o.config.max_hit_range_m = kFilterHitRangeM;
+    o.config.disparity_min_support = kFilterMinSupport;
+  }
   if (Status s = o.config.validate(); !s) {
     std::fprintf(stderr, "fly: %s\n", s.message().c_str());
     return 2;
@@ -257,6 +262,7 @@ void addFlyCommand(CLI::App& app, std::function<int()>* run) {
       ->check(CLI::Range(0.1, 50.0));
   cmd->add_flag("--delay-plans", c.delay_plans, "Commit each plan after its measured compute time");
   addYawOption(cmd, &o.yaw);
+  addDepthFilterOption(cmd, &o.depth_filter);
   cmd->add_option("--robot-radius", c.monitor.robot_radius_m, "Collision radius of the outcome, m")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 5.0));

@@ -56,12 +56,19 @@ sim::ReferenceState controllerReference(const planning::CommittedTrajectory& com
 }
 
 void VelocityYaw::steer(sim::ReferenceState* ref, double t_s) {
-  constexpr double kMinSpeedMS = 0.3, kYawRateRadS = 0.8;
+  constexpr double kMinSpeedMS = 0.3, kYawRateRadS = 0.8, kMinLookM = 0.5;
   const Eigen::Vector2d v = ref->velocity_m_s.head<2>();
   const double step = kYawRateRadS * std::max(0.0, t_s - time_s_);
   time_s_ = std::max(time_s_, t_s);
+  Eigen::Vector2d towards = Eigen::Vector2d::Zero();
   if (v.norm() > kMinSpeedMS) {
-    const double error = std::remainder(std::atan2(v.y(), v.x()) - yaw_rad_, 2.0 * M_PI);
+    towards = v;
+  } else if (look_at_m_) {
+    const Eigen::Vector2d to_look = look_at_m_->head<2>() - ref->position_m.head<2>();
+    if (to_look.norm() > kMinLookM) towards = to_look;
+  }
+  if (!towards.isZero()) {
+    const double error = std::remainder(std::atan2(towards.y(), towards.x()) - yaw_rad_, 2.0 * M_PI);
     const double turn = std::clamp(error, -step, step);
     yaw_rad_ += turn;
     ref->yaw_rate_rad_s = step > 0.0 ? turn / std::max(1e-9, step) * kYawRateRadS : 0.0;
@@ -104,6 +111,8 @@ Status FlightConfig::validate() const {
   if (!positive(camera_rate_hz) || !positive(plan_rate_hz) || plan_rate_hz > camera_rate_hz) {
     return Status::invalid("flight: rates must be positive, the planning rate at most the camera rate");
   }
+  if (!(max_hit_range_m >= 0.0) || !std::isfinite(max_hit_range_m))
+    return Status::invalid("flight: the hit range must be >= 0 (0: unlimited) and finite");
   if (!positive(truncation_m)) return Status::invalid("flight: the truncation distance must be positive");
   return Status::ok();
 }
@@ -111,6 +120,8 @@ Status FlightConfig::validate() const {
 Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progress) {
   if (Status s = config.validate(); !s) return s;
   occupancy::GridSpec spec = occupancy::parseGridSpec(config.map).value();
+  spec.options.max_hit_range_m = config.max_hit_range_m;
+  spec.options.disparity_min_support = config.disparity_min_support;
 
   Result<sim::Forest> forest = makeForest(config);
   if (!forest) return forest.status();
@@ -250,6 +261,7 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
     rec.cost = r.cost;
     rec.evaluations = r.evaluations;
     rec.plan_end_m = r.window.controlPoints().back();
+    yaw_along.setLookAt(r.look_at_m);
     out.tick_log.push_back(rec);
     if (config.delay_plans) {
       if (pending)

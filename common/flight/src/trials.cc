@@ -83,6 +83,8 @@ std::string campaignText(const TrialsConfig& c) {
     << "\ndelay_plans " << (f.delay_plans ? 1 : 0) << "\nrobot_radius_m "
     << jsonNumber(f.monitor.robot_radius_m) << "\n";
   if (f.yaw_along_velocity) o << "yaw velocity\n";  // only then: older campaigns stay the same campaign
+  if (f.max_hit_range_m > 0.0) o << "max_hit_range_m " << jsonNumber(f.max_hit_range_m) << "\n";
+  if (f.disparity_min_support > 0) o << "disparity_min_support " << f.disparity_min_support << "\n";
   return o.str();
 }
 

@@ -1,6 +1,8 @@
 #include "scrollgrid/occupancy/camera.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <sstream>
 
 namespace scrollgrid::occupancy {
@@ -45,6 +47,36 @@ Status DisparityFrame::validate() const {
     return Status::invalid("camera pose rotation is not orthonormal");
   }
   return Status::ok();
+}
+
+int filterIsolatedDisparities(std::span<const float> disparity_px, const StereoCameraModel& camera,
+                              int min_support, std::vector<float>* out) {
+  constexpr float kTolerancePx = 0.25f, kToleranceRelative = 0.1f;
+  const int w = camera.width_px, h = camera.height_px;
+  out->assign(disparity_px.begin(), disparity_px.end());
+  if (min_support <= 0) return 0;
+  int removed = 0;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const float d = disparity_px[static_cast<std::size_t>(v) * w + u];
+      if (!camera.isValidDisparity(d)) continue;
+      const float tolerance = std::max(kTolerancePx, kToleranceRelative * d);
+      int support = 0;
+      for (int dv = -1; dv <= 1 && support < min_support; ++dv) {
+        for (int du = -1; du <= 1; ++du) {
+          const int nu = u + du, nv = v + dv;
+          if ((du == 0 && dv == 0) || nu < 0 || nv < 0 || nu >= w || nv >= h) continue;
+          const float n = disparity_px[static_cast<std::size_t>(nv) * w + nu];
+          if (camera.isValidDisparity(n) && std::abs(n - d) <= tolerance) ++support;
+        }
+      }
+      if (support < min_support) {
+        (*out)[static_cast<std::size_t>(v) * w + u] = std::numeric_limits<float>::quiet_NaN();
+        ++removed;
+      }
+    }
+  }
+  return removed;
 }
 
 }  // namespace scrollgrid::occupancy

@@ -76,6 +76,12 @@ Status OccupancyGridOptions::validate() const {
         << "] (a quarter of the finest level's height), got " << vertical_deadband_m;
     return Status::invalid(why.str());
   }
+  if (disparity_min_support < 0 || disparity_min_support > 8) {
+    return Status::invalid("occupancy grid: disparity_min_support must be in [0, 8] neighbours");
+  }
+  if (!(max_hit_range_m >= 0.0) || !std::isfinite(max_hit_range_m)) {
+    return Status::invalid("occupancy grid: max_hit_range_m must be >= 0 (0: unlimited) and finite");
+  }
   if (grid.num_levels > 1 && (params.free_below != kUnknown || params.occupied_above != kUnknown)) {
     return Status::invalid(
         "occupancy params: a multiresolution grid needs the state thresholds at 128 (eq. 3.6 keeps states "
@@ -248,7 +254,14 @@ void OccupancyGrid::markHit(int level, const Index3& cell) {
   flags_[i] = kHitFlag;
 }
 
-void OccupancyGrid::castOne(const Point3& origin_m, const Point3& end_m, UpdateReport* report) {
+Point3 OccupancyGrid::withinHitRange(const Point3& origin_m, const Point3& end_m, bool* hit) const {
+  const double range = options_.max_hit_range_m;
+  const Point3 ray = end_m - origin_m;
+  *hit = range <= 0.0 || ray.squaredNorm() <= range * range;
+  return *hit ? end_m : Point3(origin_m + ray * (range / ray.norm()));
+}
+
+void OccupancyGrid::castOne(const Point3& origin_m, const Point3& end_m, bool hit, UpdateReport* report) {
   int end_level = -1;
   Index3 end_cell;
   // The visitor runs once per cell along every ray: keep it inline.
@@ -262,7 +275,13 @@ void OccupancyGrid::castOne(const Point3& origin_m, const Point3& end_m, UpdateR
   };
   const bool end_inside =
       castRay(geometry_, options_.caster, origin_m, end_m, markMiss, &end_level, &end_cell);
-  if (end_inside) markHit(end_level, end_cell);
+  if (end_inside) {
+    if (hit) {
+      markHit(end_level, end_cell);
+    } else {
+      markMiss(end_level, end_cell);
+    }
+  }
   ++report->rays;
 }
 
@@ -314,6 +333,11 @@ Result<UpdateReport> OccupancyGrid::integrateDisparity(const DisparityFrame& fra
   const Index3 outer_hi = geometry_.fineHi(geometry_.coarsestLevel());
 
   UpdateReport report;
+  std::span<const float> image = frame.disparity_px;
+  if (options_.disparity_min_support > 0) {
+    report.isolated = filterIsolatedDisparities(image, cam, options_.disparity_min_support, &filtered_);
+    image = filtered_;
+  }
   // World direction of pixel (u, v) per unit depth: r * ((u - cx) / f, (v - cy) / f, 1).
   const Eigen::Vector3d du = r.col(0) * inv_f;
   const double inv_r0 = geometry_.finestCellInv();
@@ -321,14 +345,15 @@ Result<UpdateReport> OccupancyGrid::integrateDisparity(const DisparityFrame& fra
   for (int v = 0; v < cam.height_px; ++v) {
     std::uint64_t left_key = kNoKey;
     const Eigen::Vector3d row_dir = r.col(2) + r.col(1) * ((v - cam.cy_px) * inv_f) - du * cam.cx_px;
-    const float* row = frame.disparity_px.data() + static_cast<std::size_t>(v) * w;
+    const float* row = image.data() + static_cast<std::size_t>(v) * w;
     for (int u = 0; u < w; ++u) {
       const float disparity = row[u];
       std::uint64_t key = kNoKey;
       if (!cam.isValidDisparity(disparity)) {
         ++report.skipped;
       } else {
-        const Point3 end = origin + (row_dir + du * u) * (fb / disparity);
+        bool hit = true;
+        const Point3 end = withinHitRange(origin, origin + (row_dir + du * u) * (fb / disparity), &hit);
         const Point3 q = end * inv_r0;
         if (skip_duplicates && q.cwiseAbs().maxCoeff() < kMaxKeyCells) {
           const Index3 c(static_cast<int>(std::floor(q.x())), static_cast<int>(std::floor(q.y())),
@@ -337,9 +362,10 @@ Result<UpdateReport> OccupancyGrid::integrateDisparity(const DisparityFrame& fra
             key = (static_cast<std::uint64_t>(c.x() - outer_lo.x()) << 42) |
                   (static_cast<std::uint64_t>(c.y() - outer_lo.y()) << 21) |
                   static_cast<std::uint64_t>(c.z() - outer_lo.z());
+            if (!hit) key |= 1ULL << 63;  // a free ray is not a hit ray to the same cell
           }
         }
-        if (key == kNoKey || (key != left_key && key != end_keys_[u])) castOne(origin, end, &report);
+        if (key == kNoKey || (key != left_key && key != end_keys_[u])) castOne(origin, end, hit, &report);
       }
       left_key = key;
       end_keys_[u] = key;
@@ -361,7 +387,9 @@ Result<UpdateReport> OccupancyGrid::integratePoints(const Point3& sensor_origin_
       ++report.skipped;
       continue;
     }
-    castOne(sensor_origin_m, p, &report);
+    bool hit = true;
+    const Point3 end = withinHitRange(sensor_origin_m, p, &hit);
+    castOne(sensor_origin_m, end, hit, &report);
   }
   applyMarks(&report);
   return report;

@@ -392,6 +392,7 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
                                            : std::numeric_limits<double>::quiet_NaN();
   }
   out.fallback = reason;
+  out.look_at_m = cost_.endpointTarget().position_m;
   cost_.setField(nullptr);  // the field is only borrowed for the tick
 
   // 4. Commit the first free point, unless the tick is more than dt/2 early.

@@ -159,6 +159,31 @@ TEST(Flight, BadConfigurationsAreRejected) {
   EXPECT_TRUE(rejects([](flight::FlightConfig& c) { c.truncation_m = 0.0; }));
 }
 
+// The yaw follows the velocity above 0.3 m/s; while hovering it turns (at most 0.8 rad/s) towards the
+// planner's look-at point, and holds when there is none or it is within 0.5 m.
+TEST(VelocityYaw, HoversTurningTowardsTheLookAtPoint) {
+  flight::VelocityYaw yaw(0.0);
+  sim::ReferenceState hover;
+  hover.position_m = Eigen::Vector3d(1.0, 2.0, 1.0);
+  yaw.steer(&hover, 0.0);
+  yaw.steer(&hover, 1.0);
+  EXPECT_EQ(hover.yaw_rad, 0.0);                  // no look-at point: holds
+  yaw.setLookAt(Eigen::Vector3d(1.0, 7.0, 1.0));  // +y: pi / 2
+  yaw.steer(&hover, 1.5);
+  EXPECT_NEAR(hover.yaw_rad, 0.4, 1e-9);
+  EXPECT_NEAR(hover.yaw_rate_rad_s, 0.8, 1e-9);
+  yaw.steer(&hover, 10.0);
+  EXPECT_NEAR(hover.yaw_rad, M_PI / 2, 1e-9);
+  yaw.setLookAt(Eigen::Vector3d(1.3, 1.7, 3.0));  // within 0.5 m horizontally: holds
+  yaw.steer(&hover, 11.0);
+  EXPECT_NEAR(hover.yaw_rad, M_PI / 2, 1e-9);
+  sim::ReferenceState moving = hover;  // flying along -x: the velocity wins over the look-at point
+  moving.velocity_m_s = Eigen::Vector3d(-1.0, 0.0, 0.0);
+  yaw.setLookAt(Eigen::Vector3d(1.0, 7.0, 1.0));
+  yaw.steer(&moving, 20.0);
+  EXPECT_NEAR(std::abs(moving.yaw_rad), M_PI, 1e-9);
+}
+
 TEST(GridSpec, ParsesKeysAndResolutions) {
   Result<occupancy::GridSpec> a = occupancy::parseGridSpec("uniform64@0.3");
   ASSERT_TRUE(a.isOk());

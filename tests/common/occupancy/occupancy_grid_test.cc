@@ -1,5 +1,6 @@
 #include "scrollgrid/occupancy/occupancy_grid.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -216,6 +217,168 @@ TEST(OccupancyGridTest, PointsBeyondTheGridGiveFreeRaysOnly) {
   }
   // The last cell before the outer boundary along the ray is free.
   EXPECT_EQ(g.params().state(g.valueAt(Point3(geo.outerHiM().x() - 0.01, 0.1, 0.1))), CellState::kFree);
+}
+
+// A point beyond max_hit_range_m clears its ray up to that range and marks nothing occupied; the cells
+// beyond stay unknown; a point within range is a hit as without the range.
+TEST(OccupancyGridTest, PointsBeyondTheHitRangeClearTheirRayUpToItOnly) {
+  OccupancyGridOptions o = OccupancyGridOptions::multires({32, 32, 16}, 2, 0.25);
+  o.max_hit_range_m = 3.0;
+  OccupancyGrid g = OccupancyGrid::create(o).value();
+  const Point3 origin(0.1, 0.1, 0.1);
+  (void)g.integratePoints(origin, std::vector<Point3>{Point3(6.1, 0.1, 0.1), Point3(0.1, 2.1, 0.1)}).value();
+  const auto state = [&](const Point3& p) { return g.params().state(g.valueAt(p)); };
+  EXPECT_EQ(state(Point3(2.9, 0.1, 0.1)), CellState::kFree);      // before the range along +x
+  EXPECT_EQ(state(Point3(3.6, 0.1, 0.1)), CellState::kUnknown);   // beyond it
+  EXPECT_EQ(state(Point3(6.1, 0.1, 0.1)), CellState::kUnknown);   // the far point itself
+  EXPECT_EQ(state(Point3(0.1, 2.1, 0.1)), CellState::kOccupied);  // 2 m: within range
+  o.max_hit_range_m = -1.0;
+  EXPECT_FALSE(OccupancyGrid::create(o).isOk());
+  o.max_hit_range_m = std::numeric_limits<double>::infinity();
+  EXPECT_FALSE(OccupancyGrid::create(o).isOk());
+}
+
+// The disparity path (with its skipping of rays to the same end cell) and the point path agree with a
+// hit range too, on random images whose points lie on both sides of it.
+TEST(OccupancyGridTest, DisparityImageEqualsItsPointCloudWithAHitRange) {
+  for (int seed = 0; seed < 20; ++seed) {
+    SCOPED_TRACE(seed);
+    OccupancyGridOptions o = OccupancyGridOptions::multires({16, 16, 8}, 3, 0.25);
+    o.max_hit_range_m = 2.5;
+    OccupancyGrid a = OccupancyGrid::create(o).value(), b = OccupancyGrid::create(o).value();
+    StereoCameraModel cam = smallCamera();
+    cam.width_px = 24;
+    cam.height_px = 16;
+    cam.focal_px = 24.0;
+    cam.cx_px = 11.5;
+    cam.cy_px = 7.5;
+    std::vector<float> disparity(static_cast<std::size_t>(cam.width_px * cam.height_px));
+    auto rng = test::seededRng(500 + seed);
+    std::uniform_real_distribution<float> d(0.3f, 6.0f);  // depths 0.4-8 m, the range at 0.96 px
+    for (float& x : disparity) x = d(rng);
+    // Neighbouring pixels ending in the same cells: runs of equal disparity.
+    for (std::size_t i = 1; i < disparity.size(); i += 3) disparity[i] = disparity[i - 1];
+    const Eigen::Isometry3d pose = lookAlongX(Point3(0.1, 0.2, 0.3));
+    (void)a.integrateDisparity({disparity, cam, pose}).value();
+    std::vector<Point3> points;
+    for (int v = 0; v < cam.height_px; ++v) {
+      for (int u = 0; u < cam.width_px; ++u) {
+        const double z = cam.depthM(disparity[static_cast<std::size_t>(v * cam.width_px + u)]);
+        points.push_back(pose *
+                         Point3((u - cam.cx_px) * z / cam.focal_px, (v - cam.cy_px) * z / cam.focal_px, z));
+      }
+    }
+    (void)b.integratePoints(pose.translation(), points).value();
+    ASSERT_EQ(a.exportState().cells, b.exportState().cells);
+  }
+}
+
+// The filter by its definition, pixel by pixel.
+std::vector<float> isolatedFilterReference(const std::vector<float>& d, const StereoCameraModel& cam,
+                                           int min_support) {
+  std::vector<float> out = d;
+  const int w = cam.width_px, h = cam.height_px;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const float x = d[v * w + u];
+      if (!cam.isValidDisparity(x) || min_support == 0) continue;
+      int agree = 0;
+      for (int dv = -1; dv <= 1; ++dv) {
+        for (int du = -1; du <= 1; ++du) {
+          const int nu = u + du, nv = v + dv;
+          if ((du == 0 && dv == 0) || nu < 0 || nv < 0 || nu >= w || nv >= h) continue;
+          const float n = d[nv * w + nu];
+          agree += cam.isValidDisparity(n) && std::abs(n - x) <= std::max(0.25f, 0.1f * x);
+        }
+      }
+      if (agree < min_support) out[v * w + u] = std::numeric_limits<float>::quiet_NaN();
+    }
+  }
+  return out;
+}
+
+void expectSameImage(const std::vector<float>& a, const std::vector<float>& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    ASSERT_TRUE((std::isnan(a[i]) && std::isnan(b[i])) || a[i] == b[i]) << "pixel " << i;
+  }
+}
+
+TEST(IsolatedDisparityFilter, EqualsItsDefinitionOnRandomImages) {
+  StereoCameraModel cam = smallCamera();
+  cam.width_px = 20;
+  cam.height_px = 14;
+  cam.min_disparity_px = 0.25;
+  cam.max_disparity_px = 13.6;
+  for (int seed = 0; seed < 60; ++seed) {
+    SCOPED_TRACE(seed);
+    auto rng = test::seededRng(900 + seed);
+    std::uniform_real_distribution<float> d(0.0f, 14.0f), u01(0.0f, 1.0f);
+    std::vector<float> image(static_cast<std::size_t>(cam.width_px * cam.height_px));
+    // Patches of one disparity with noise, NaN holes, and scattered outliers.
+    const float base = d(rng);
+    for (float& x : image) {
+      const float r = u01(rng);
+      x = r < 0.1f ? std::numeric_limits<float>::quiet_NaN()
+                   : (r < 0.3f ? d(rng) : base + 0.2f * (u01(rng) - 0.5f));
+    }
+    for (const int support : {0, 1, 2, 3, 8}) {
+      std::vector<float> out;
+      const int removed = filterIsolatedDisparities(image, cam, support, &out);
+      const std::vector<float> want = isolatedFilterReference(image, cam, support);
+      expectSameImage(out, want);
+      int dropped = 0;
+      for (std::size_t i = 0; i < image.size(); ++i) dropped += !std::isnan(image[i]) && std::isnan(want[i]);
+      EXPECT_EQ(removed, dropped);
+    }
+  }
+}
+
+TEST(IsolatedDisparityFilter, KeepsOnePixelLinesAndDropsLonePixels) {
+  StereoCameraModel cam = smallCamera();  // 8 x 6
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<float> image(48, nan);
+  for (int v = 0; v < 6; ++v) image[v * 8 + 2] = 4.0f + 0.05f * v;  // a vertical line, one pixel wide
+  image[1 * 8 + 6] = 1.0f;                                          // a lone pixel
+  image[4 * 8 + 5] = 2.0f;                                          // a pair: one neighbour each
+  image[4 * 8 + 6] = 2.1f;
+  std::vector<float> out;
+  // Support 2: the line stays but for its two end pixels (one neighbour each); the lone pixel and the pair
+  // go.
+  EXPECT_EQ(filterIsolatedDisparities(image, cam, 2, &out), 5);
+  for (int v = 1; v < 5; ++v) EXPECT_EQ(out[v * 8 + 2], image[v * 8 + 2]) << v;
+  EXPECT_TRUE(std::isnan(out[0 * 8 + 2]));
+  EXPECT_TRUE(std::isnan(out[5 * 8 + 2]));
+  EXPECT_TRUE(std::isnan(out[1 * 8 + 6]));
+  EXPECT_TRUE(std::isnan(out[4 * 8 + 5]));
+  EXPECT_TRUE(std::isnan(out[4 * 8 + 6]));
+  // Support 1: only the lone pixel goes.
+  EXPECT_EQ(filterIsolatedDisparities(image, cam, 1, &out), 1);
+  EXPECT_TRUE(std::isnan(out[1 * 8 + 6]));
+  EXPECT_EQ(out[0 * 8 + 2], image[0 * 8 + 2]);
+}
+
+// With disparity_min_support the grid integrates the filtered image.
+TEST(OccupancyGridTest, DisparityMinSupportIntegratesTheFilteredImage) {
+  OccupancyGridOptions o = OccupancyGridOptions::multires({16, 16, 8}, 3, 0.25);
+  o.disparity_min_support = 2;
+  OccupancyGrid a = OccupancyGrid::create(o).value(), b = makeGrid();
+  const StereoCameraModel cam = smallCamera();
+  std::vector<float> image(48);
+  auto rng = test::seededRng(77);
+  std::uniform_real_distribution<float> d(0.5f, 2.0f);
+  for (float& x : image) x = d(rng);
+  const Eigen::Isometry3d pose = lookAlongX(Point3(0.1, 0.2, 0.3));
+  const UpdateReport ra = a.integrateDisparity({image, cam, pose}).value();
+  std::vector<float> filtered;
+  const int removed = filterIsolatedDisparities(image, cam, 2, &filtered);
+  ASSERT_GT(removed, 0);
+  const UpdateReport rb = b.integrateDisparity({filtered, cam, pose}).value();
+  EXPECT_EQ(ra.isolated, removed);
+  EXPECT_EQ(ra.skipped, rb.skipped);
+  EXPECT_EQ(a.exportState().cells, b.exportState().cells);
+  o.disparity_min_support = 9;
+  EXPECT_FALSE(OccupancyGrid::create(o).isOk());
 }
 
 // Distance from p to the axis-aligned box [lo, hi].

@@ -9,6 +9,7 @@
 #include <functional>
 #include <iosfwd>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,11 @@ struct FlightConfig {
   // The controller's yaw follows the committed spline's horizontal direction of motion (above 0.3 m/s),
   // so that the camera looks where the vehicle goes; off: the mission's heading throughout (the thesis).
   bool yaw_along_velocity = false;
+  // The mapper's sensor range for obstacles (occupancy::OccupancyGridOptions::max_hit_range_m): farther
+  // points clear their ray up to it and mark nothing occupied. 0: unlimited (the thesis).
+  double max_hit_range_m = 0.0;
+  // ... and its isolated-disparity filter (OccupancyGridOptions::disparity_min_support); 0: off (the thesis).
+  int disparity_min_support = 0;
   bool deterministic = true;  // see planning::makePlanner
   EdtMode edt_mode = EdtMode::kAuto;
   double truncation_m = 1.0;
@@ -119,17 +125,21 @@ sim::ReferenceState controllerReference(const planning::CommittedTrajectory& com
                                         const Eigen::Vector3d& hover_m, double yaw_rad, double t_s);
 
 // FlightConfig::yaw_along_velocity, for the in-process flight and the simulator service alike: the yaw
-// turns towards the horizontal direction of the reference's velocity (above 0.3 m/s) at most 0.8 rad/s.
+// turns at most 0.8 rad/s towards the horizontal direction of the reference's velocity above 0.3 m/s;
+// slower (hovering), towards the planner's look-at point (TickReport::look_at_m) when one is set and more
+// than 0.5 m away horizontally, else it holds.
 class VelocityYaw {
  public:
   explicit VelocityYaw(double yaw_rad) : yaw_rad_(yaw_rad) {}
   double yawRad() const { return yaw_rad_; }
+  void setLookAt(const Eigen::Vector3d& look_at_m) { look_at_m_ = look_at_m; }
   // Sets ref's yaw (and yaw rate) from the yaw reached at t_s, turning from the last call's time on.
   void steer(sim::ReferenceState* ref, double t_s);
 
  private:
   double yaw_rad_;
   double time_s_ = 0.0;
+  std::optional<Eigen::Vector3d> look_at_m_;
 };
 
 // The forest config flies: its world file, or the forest generated from config.forest.

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <span>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -36,5 +37,13 @@ struct DisparityFrame {
 
   Status validate() const;
 };
+
+// The isolated-disparity filter: a valid pixel stays only if at least min_support of its 8 neighbours are
+// valid and within max(0.25 px, 10 %) of its disparity; the others become NaN in out (resized to the
+// image). Removes the single-pixel gross errors of a matcher (a point in the air in front of a surface, a
+// spurious match in the sky) and keeps lines one pixel wide but for their two end pixels. Returns how
+// many pixels it removed. min_support 0 copies the image unchanged.
+int filterIsolatedDisparities(std::span<const float> disparity_px, const StereoCameraModel& camera,
+                              int min_support, std::vector<float>* out);
 
 }  // namespace scrollgrid::occupancy

@@ -36,6 +36,15 @@ struct OccupancyGridOptions {
   // every time it crosses it. 0 (the thesis): the robot's own finest cell is always the centre. At most a
   // quarter of the finest level's height, so the robot stays well inside it.
   double vertical_deadband_m = 0.0;
+  // Sensor range for obstacles: a point farther than this from the sensor marks the cells of its ray up to
+  // this distance free and no hit (a stereo camera's far disparities are below a pixel, and where nothing
+  // lies within range, the sky, SGBM matches noise: docs/SIMULATOR.md, "no_truth"). 0 (the thesis): every
+  // point is a hit, as far as the window reaches.
+  double max_hit_range_m = 0.0;
+  // integrateDisparity drops isolated disparities first (filterIsolatedDisparities with this support, in
+  // camera.h): a matcher's single-pixel gross errors would each mark a cell in the air occupied. 0 (the
+  // thesis): every valid pixel is a ray.
+  int disparity_min_support = 0;
 
   // Baseline uniform grid of REFERENCE.md: one level, ewok occupancy parameters.
   static OccupancyGridOptions uniformBaseline(int dim_cells, double cell_m);
@@ -67,6 +76,7 @@ struct ScrollReport {
 struct UpdateReport {
   int rays = 0;                     // rays cast (valid pixels or points, duplicates of an end cell skipped)
   int skipped = 0;                  // invalid pixels or non-finite points
+  int isolated = 0;                 // valid pixels dropped by the isolated-disparity filter (also skipped)
   int cells_updated = 0;            // distinct cells updated once each
   std::vector<CellChange> flipped;  // cells whose state changed, with their new value
 };
@@ -141,7 +151,10 @@ class OccupancyGrid {
   // The centre c0 of offsets that centring produces, else an error (range checked without overflow).
   Result<Index3> centreOfOffsets(const grid::LevelOffsets& offsets) const;
   void markHit(int level, const Index3& cell);
-  void castOne(const Point3& origin_m, const Point3& end_m, UpdateReport* report);
+  // end_m, or where the ray to it reaches max_hit_range_m (*hit false) when it lies beyond.
+  Point3 withinHitRange(const Point3& origin_m, const Point3& end_m, bool* hit) const;
+  // Marks the cells from the origin to end_m free and end_m's cell a hit (else free too).
+  void castOne(const Point3& origin_m, const Point3& end_m, bool hit, UpdateReport* report);
   void applyMarks(UpdateReport* report);
   void maxInto(int level, const Index3& cell, std::uint8_t v, ScrollReport* report);
 
@@ -151,6 +164,7 @@ class OccupancyGrid {
   std::vector<std::uint8_t> flags_;      // per image: 0 untouched, kMissFlag, kHitFlag
   std::vector<std::uint32_t> touched_;   // levelIndex of every flagged cell, in first-touch order
   std::vector<std::uint64_t> end_keys_;  // scratch for skipping duplicate end cells along an image row
+  std::vector<float> filtered_;          // scratch: the image after the isolated-disparity filter
 };
 
 }  // namespace scrollgrid::occupancy

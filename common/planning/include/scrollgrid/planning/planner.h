@@ -129,6 +129,10 @@ struct TickReport {
   // A stop committed earlier can cease to be clear when the map changes; nothing better is then committed.
   double stop_clearance_m = 0.0;
   bool stop_clear = true;
+  // Where the planner wants to be one horizon ahead (the window's endpoint target, on the route for route
+  // guidance), committed or not: a camera that can turn looks there while the vehicle hovers, so that the
+  // space a refused plan needed is seen (flight::VelocityYaw).
+  Vector3 look_at_m{0.0, 0.0, 0.0};
 
   bool braking() const { return fallback != FallbackReason::kNone; }
 };

@@ -1,9 +1,9 @@
-# The pipeline tuned for latency (tools/latency.sh): the EDT runs on every map delta and the planner
-# replans on every new distance field, so the end-to-end latency from a disparity image to the
-# trajectory planned on it is the chain's compute and transport time, not the waiting for a rate.
+#The pipeline tuned for latency(tools / latency.sh) : the EDT runs on every map delta and the planner
+#replans on every new distance field, so the end - to - end latency from a disparity image to the
+#trajectory planned on it is the chain's compute and transport time, not the waiting for a rate.
 sim:
   seed: 2              # a forest the guided planner crosses (seed 1 ends in a collision after 14 s, too few
-                       # trajectories for a p99); docs/results/pipeline.md has both
+#trajectories for a p99); docs / results / pipeline.md has both
   density: 0.05
   side_m: 30.0
   max_velocity_m_s: 1.5
@@ -16,6 +16,8 @@ mapper:
   keyframe_every: 20
   scroll_ahead: true   # a scroll goes out before the image's rays are cast: the EDT starts on it meanwhile
   vertical_deadband_m: 0.45   # the grid keeps its height while the camera stays within 0.45 m of its centre cell
+  max_hit_range_m: 0.0        # depth filter (docs/GRID.md), off: 0; for planner: safe 8.0 (obstacles within 8 m)
+  disparity_min_support: 0    # and 2 (isolated disparities dropped)
 edt:
   map: multires64x32L3@0.15
   rate_hz: 40.0        # at most; in practice every delta (20 Hz)

@@ -1,4 +1,4 @@
-# Configuration of the pipeline's services, one section each; command-line options override these.
+#Configuration of the pipeline's services, one section each; command-line options override these.
 sim:
   seed: 2
   density: 0.1         # trees per square metre
@@ -16,6 +16,8 @@ mapper:
   keyframe_every: 20   # a keyframe every second at 20 Hz
   scroll_ahead: true   # a scroll goes out before the image's rays are cast: the EDT starts on it meanwhile
   vertical_deadband_m: 0.45   # the grid keeps its height while the camera stays within 0.45 m of its centre cell
+  max_hit_range_m: 0.0        # depth filter (docs/GRID.md), off: 0; for planner: safe 8.0 (obstacles within 8 m)
+  disparity_min_support: 0    # and 2 (isolated disparities dropped)
 edt:
   map: multires64x32L3@0.15
   rate_hz: 10.0        # the EDT's own rate; deltas in between are coalesced
@@ -23,7 +25,7 @@ edt:
   threads: 1           # threads sharing each EDT pass (2 gained nothing here: five processes share two cores)
 planner:
   planner: guided      # guided (search-initialised) | ewok (the thesis baseline) | safe (checked stops;
-                       # mirrors the occupancy, wants sim.yaw_along_velocity; services/README.md)
+#mirrors the occupancy, wants sim.yaw_along_velocity; services / README.md)
   map: multires64x32L3@0.15
   max_velocity_m_s: 5.0  # a cap: the goal's limit (sim.max_velocity_m_s) is flown when lower
   rate_hz: 2.0

@@ -25,6 +25,11 @@ struct MapperConfig {
   // The grid keeps its height while the camera stays this close to the centre cell
   // (occupancy::OccupancyGridOptions::vertical_deadband_m); 0: centred on every cell crossed.
   double vertical_deadband_m = 0.0;
+  // The depth filter (occupancy::OccupancyGridOptions, docs/GRID.md): obstacles only within
+  // max_hit_range_m, isolated disparities (fewer than disparity_min_support agreeing neighbours) dropped;
+  // 0: off (the thesis). For planner: safe, 8 m and 2.
+  double max_hit_range_m = 0.0;
+  int disparity_min_support = 0;
   std::uint64_t epoch = 1;  // identifies this mapper's run (the service sets its start time): consumers
                             // notice a restarted mapper, whose delta sequence starts again at 1
   Status validate() const;

@@ -137,6 +137,7 @@ std::optional<msg::Trajectory> PlannerNode::tick() {
   t.reset = rep.reset;
   t.fallback = stats_.last_fallback;
   t.planned_clearance_m = rep.planned_min_clearance_m;
+  t.look_at_m = rep.look_at_m;
   msg::Trajectory out;
   // Stamped with the newest image the field reflects, so the end-to-end latency can be measured.
   messages::fillHeader(out.mutable_header(), field_stamp_ns_, ++seq_, "world", "planner");

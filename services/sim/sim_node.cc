@@ -214,6 +214,7 @@ Status SimNode::onTrajectory(const msg::Trajectory& message) {
   // none does, as after a reset or when the first messages were lost).
   executed_.update(planning::UniformBspline(u.order, u.dt_s, u.start_time_s, u.control_points_m), u.reset,
                    vehicle_->timeS());
+  if (u.look_at_m) yaw_.setLookAt(*u.look_at_m);
   ++stats_.trajectories;
   return Status::ok();
 }

@@ -307,6 +307,21 @@ TEST(Pipeline, MapperRejectsAVerticalDeadbandBeyondAQuarterOfTheHeight) {
   EXPECT_TRUE(MapperNode::create(c).isOk());
 }
 
+TEST(Pipeline, MapperTakesTheDepthFilterAndRejectsBadValues) {
+  MapperConfig c;
+  c.max_hit_range_m = 8.0;
+  c.disparity_min_support = 2;
+  Result<MapperNode> node = MapperNode::create(c);
+  ASSERT_TRUE(node.isOk()) << node.status().message();
+  EXPECT_EQ(node.value().grid().options().max_hit_range_m, 8.0);
+  EXPECT_EQ(node.value().grid().options().disparity_min_support, 2);
+  c.max_hit_range_m = -1.0;
+  EXPECT_FALSE(MapperNode::create(c).isOk());
+  c.max_hit_range_m = 8.0;
+  c.disparity_min_support = 9;
+  EXPECT_FALSE(MapperNode::create(c).isOk());
+}
+
 TEST(Pipeline, EdtResynchronisesAfterLostDeltas) {
   ChainConfig c = smallChain(0.05, 4);
   c.faults["map_delta"].drop = 0.3;  // 30 % of deltas lost for 6 s

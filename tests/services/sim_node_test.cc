@@ -117,5 +117,29 @@ TEST(SimNode, YawAlongVelocityTurnsTheCameraTowardsTheFlight) {
   }
 }
 
+// Hovering (a spline at rest) with the planner's look-at point to +y: the camera turns towards it; without
+// the point it keeps the mission's heading.
+TEST(SimNode, HoveringCameraTurnsTowardsThePlannersLookAtPoint) {
+  for (bool look : {false, true}) {
+    SCOPED_TRACE(look);
+    SimNodeConfig c = smallWorld(0.0, 1);
+    c.yaw_along_velocity = true;
+    SimNode sut = SimNode::create(c).value();
+    const double heading = sut.mission().headingRad();
+    messages::TrajectoryUpdate u;
+    u.planner = "test";
+    u.reset = true;
+    for (int i = 0; i < 8; ++i) u.control_points_m.push_back(sut.mission().start_m);
+    if (look) u.look_at_m = sut.mission().start_m + Eigen::Vector3d(0, 5, 0);
+    msg::Trajectory m;
+    messages::fillHeader(m.mutable_header(), 0, 1, "world", "planner");
+    messages::toProto(u, &m);
+    ASSERT_TRUE(sut.onTrajectory(m).isOk());
+    sut.advanceTo(6.0);
+    const double target = look ? M_PI / 2 : heading;
+    EXPECT_LT(std::abs(std::remainder(yawOf(sut) - target, 2 * M_PI)), 0.1) << yawOf(sut);
+  }
+}
+
 }  // namespace
 }  // namespace scrollgrid::services

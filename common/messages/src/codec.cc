@@ -484,6 +484,11 @@ void toProto(const TrajectoryUpdate& t, msg::Trajectory* out) {
   out->set_reset(t.reset);
   out->set_fallback(t.fallback);
   out->set_planned_clearance_m(t.planned_clearance_m);
+  if (t.look_at_m) {
+    toProto(*t.look_at_m, out->mutable_look_at_m());
+  } else {
+    out->clear_look_at_m();
+  }
 }
 
 Result<TrajectoryUpdate> fromProto(const msg::Trajectory& m) {
@@ -507,6 +512,11 @@ Result<TrajectoryUpdate> fromProto(const msg::Trajectory& m) {
   t.reset = m.reset();
   t.fallback = m.fallback().substr(0, 32);
   t.planned_clearance_m = m.planned_clearance_m();
+  if (m.has_look_at_m()) {
+    if (!plausible(m.look_at_m()))
+      return Status::invalid("trajectory: look-at point not finite or beyond 1e6 m");
+    t.look_at_m = fromProto(m.look_at_m());
+  }
   return t;
 }
 

@@ -214,6 +214,17 @@ TEST(Codec, TrajectoryAndOdometryRoundTripAndRejectBadValues) {
   EXPECT_EQ(back.value().dt_s, 0.5);
   EXPECT_TRUE(back.value().reset);
   EXPECT_EQ(back.value().planner, "guided");
+  EXPECT_FALSE(back.value().look_at_m.has_value());  // optional: absent unless set
+  t.look_at_m = Eigen::Vector3d(4.0, -2.0, 1.5);
+  msg::Trajectory with_look;
+  stamp(&with_look);
+  toProto(t, &with_look);
+  Result<TrajectoryUpdate> looked = fromProto(wireCopy(with_look));
+  ASSERT_TRUE(looked.isOk()) << looked.status().message();
+  ASSERT_TRUE(looked.value().look_at_m.has_value());
+  EXPECT_EQ(*looked.value().look_at_m, *t.look_at_m);
+  with_look.mutable_look_at_m()->set_y(std::nan(""));
+  EXPECT_FALSE(fromProto(with_look).isOk());
   const auto rejected = [&](const std::function<void(msg::Trajectory&)>& mutate) {
     msg::Trajectory x = m;
     mutate(x);

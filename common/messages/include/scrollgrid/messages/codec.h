@@ -6,6 +6,7 @@
 // inline here; the services move them through shared memory (BulkRef) when peers share a host.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -117,6 +118,7 @@ struct TrajectoryUpdate {
   bool reset = false;
   std::string fallback = "none";
   double planned_clearance_m = 0.0;
+  std::optional<Eigen::Vector3d> look_at_m;  // planning::TickReport::look_at_m
 };
 void toProto(const TrajectoryUpdate& t, msg::Trajectory* out);
 Result<TrajectoryUpdate> fromProto(const msg::Trajectory& m);

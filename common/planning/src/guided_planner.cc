@@ -192,9 +192,18 @@ RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
       cost_.setEndpointTarget(target);
     }
     if (sr.path_m.size() >= 2) {
-      const double speed = in.reference.speedMS();
       const std::vector<Eigen::Vector3d>& path = sr.path_m;
-      auto target = [&](double t) { return pointAlong(path, speed * std::max(0.0, t - t1)); };
+      // Along the corridor from the speed the window has at its first free segment to the reference
+      // speed, changing at half the acceleration limit: at the reference speed at once, a vehicle that
+      // slowed down would get a corridor plan beyond its limits, and keep the slow warm start.
+      const double v0 = window_.evaluate(t1, 1).norm(), v1 = in.reference.speedMS();
+      const double a = 0.5 * options_.cost.max_acceleration_m_s2;
+      const double ramp_s = a > 0.0 ? std::abs(v1 - v0) / a : 0.0;
+      auto target = [&](double t) {
+        const double tau = std::max(0.0, t - t1), r = std::min(tau, ramp_s);
+        const double s = v0 * r + 0.5 * (v1 > v0 ? a : -a) * r * r + v1 * (tau - r);
+        return pointAlong(path, s);
+      };
       const std::vector<Vector3> free =
           fitFreePoints(window_, options_.num_fixed, target, guided_.fit_jerk_weight, false);
       corridor_x.resize(cost_.numVariables());

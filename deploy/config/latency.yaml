@@ -1,9 +1,9 @@
-#The pipeline tuned for latency(tools / latency.sh) : the EDT runs on every map delta and the planner
-#replans on every new distance field, so the end - to - end latency from a disparity image to the
-#trajectory planned on it is the chain's compute and transport time, not the waiting for a rate.
+# The pipeline tuned for latency (tools/latency.sh): the EDT runs on every map delta and the planner
+# replans on every new distance field, so the end-to-end latency from a disparity image to the
+# trajectory planned on it is the chain's compute and transport time, not the waiting for a rate.
 sim:
   seed: 2              # a forest the guided planner crosses (seed 1 ends in a collision after 14 s, too few
-#trajectories for a p99); docs / results / pipeline.md has both
+                       # trajectories for a p99); docs/results/pipeline.md has both
   density: 0.05
   side_m: 30.0
   max_velocity_m_s: 1.5

@@ -1,4 +1,4 @@
-#Configuration of the pipeline's services, one section each; command-line options override these.
+# Configuration of the pipeline's services, one section each; command-line options override these.
 sim:
   seed: 2
   density: 0.1         # trees per square metre
@@ -25,7 +25,7 @@ edt:
   threads: 1           # threads sharing each EDT pass (2 gained nothing here: five processes share two cores)
 planner:
   planner: guided      # guided (search-initialised) | ewok (the thesis baseline) | safe (checked stops;
-#mirrors the occupancy, wants sim.yaw_along_velocity; services / README.md)
+                       # mirrors the occupancy, wants sim.yaw_along_velocity; services/README.md)
   map: multires64x32L3@0.15
   max_velocity_m_s: 5.0  # a cap: the goal's limit (sim.max_velocity_m_s) is flown when lower
   rate_hz: 2.0

@@ -7,7 +7,7 @@
 # forest at 20 Hz, which the stereo process matches with SGBM. Arguments go to the simulator (e.g. --seed 3
 # --velocity 2.5, --world FILE.world, --trees cone, or --camera noisy for the disparity model instead of
 # rendered pairs). The same forest and planner in one process, in simulated time: build/bin/scrollgrid fly
-# --seed 2 --planner guided.
+# --seed 2 --planner safe.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 exec tools/pipeline.sh "$@"

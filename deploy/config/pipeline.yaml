@@ -7,7 +7,7 @@ sim:
   camera: sgbm         # sgbm (rendered pairs, matched by the stereo process) | noisy | ideal
   rate_hz: 20.0        # camera (and odometry) rate
   render_threads: 2    # a pair's left and right images rendered at once (20 Hz holds on 2 cores)
-  yaw_along_velocity: false  # true: the camera turns towards the flight (at most 0.8 rad/s), for planner: safe
+  yaw_along_velocity: true   # the camera turns towards the flight (at most 0.8 rad/s), as planner: safe needs
 stereo:                # matches the pairs of camera: sgbm (OpenCV StereoSGBM)
   block_size: 5
   num_disparities: 0   # 0: the VI-Sensor's 64 scaled with the pair's width
@@ -16,16 +16,16 @@ mapper:
   keyframe_every: 20   # a keyframe every second at 20 Hz
   scroll_ahead: true   # a scroll goes out before the image's rays are cast: the EDT starts on it meanwhile
   vertical_deadband_m: 0.45   # the grid keeps its height while the camera stays within 0.45 m of its centre cell
-  max_hit_range_m: 0.0        # depth filter (docs/GRID.md), off: 0; for planner: safe 8.0 (obstacles within 8 m)
-  disparity_min_support: 0    # and 2 (isolated disparities dropped)
+  max_hit_range_m: 8.0        # depth filter (docs/GRID.md) for planner: safe: obstacles within 8 m (0: off)
+  disparity_min_support: 2    # and isolated disparities dropped (0: off)
 edt:
   map: multires64x32L3@0.15
   rate_hz: 10.0        # the EDT's own rate; deltas in between are coalesced
   truncation_m: 1.0
   threads: 1           # threads sharing each EDT pass (2 gained nothing here: five processes share two cores)
 planner:
-  planner: guided      # guided (search-initialised) | ewok (the thesis baseline) | safe (checked stops;
-                       # mirrors the occupancy, wants sim.yaw_along_velocity; services/README.md)
+  planner: safe        # safe (checked stops; mirrors the occupancy, wants sim.yaw_along_velocity and the
+                       # mapper's depth filter; services/README.md) | guided (search-initialised) | ewok (the thesis)
   map: multires64x32L3@0.15
   max_velocity_m_s: 5.0  # a cap: the goal's limit (sim.max_velocity_m_s) is flown when lower
   rate_hz: 2.0

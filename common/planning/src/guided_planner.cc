@@ -53,6 +53,7 @@ GuidedOptions GuidedOptions::safe() {
   // safe_planner.md: with ewok's 1, vehicles hovered for minutes).
   o.planner.cost.limit_weight = 1e3;
   o.route_range_m = 12.0;
+  o.corridor_speed_ramp = true;
   // Missions start at least 2 m from every tree (sim::MissionParams::min_clearance_m): the space the
   // climb to the line's height needs above the start is rarely seen by a camera looking ahead.
   o.planner.takeoff_free_radius_m = 2.0;
@@ -193,10 +194,10 @@ RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
     }
     if (sr.path_m.size() >= 2) {
       const std::vector<Eigen::Vector3d>& path = sr.path_m;
-      // Along the corridor from the speed the window has at its first free segment to the reference
-      // speed, changing at half the acceleration limit: at the reference speed at once, a vehicle that
-      // slowed down would get a corridor plan beyond its limits, and keep the slow warm start.
-      const double v0 = window_.evaluate(t1, 1).norm(), v1 = in.reference.speedMS();
+      // Along the corridor at the reference speed, or (corridor_speed_ramp) from the speed the window has
+      // at its first free segment to it at half the acceleration limit.
+      const double v1 = in.reference.speedMS();
+      const double v0 = guided_.corridor_speed_ramp ? window_.evaluate(t1, 1).norm() : v1;
       const double a = 0.5 * options_.cost.max_acceleration_m_s2;
       const double ramp_s = a > 0.0 ? std::abs(v1 - v0) / a : 0.0;
       auto target = [&](double t) {

@@ -46,6 +46,11 @@ struct GuidedOptions {
   double stall_time_s = 4.0;
   double stall_progress_m = 1.0;
   double avoid_radius_m = 1.0;
+  // The corridor candidate's timing: along a speed ramp from the window's speed to the reference speed at
+  // half the acceleration limit (on in safe(): after a slowdown a corridor fitted at the reference speed
+  // at once is beyond the limits, and the slow warm start wins); off: at the reference speed from its
+  // first free segment on.
+  bool corridor_speed_ramp = false;
   std::uint64_t seed = 1;
 
   static PlannerOptions defaultPlanner();

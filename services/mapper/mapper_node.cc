@@ -4,14 +4,20 @@
 
 namespace scrollgrid::services {
 
-Status MapperConfig::validate() const {
+Result<occupancy::OccupancyGridOptions> MapperConfig::gridOptions() const {
   Result<occupancy::GridSpec> spec = occupancy::parseGridSpec(map);
   if (!spec) return spec.status();
   occupancy::OccupancyGridOptions options = spec.value().options;
   options.vertical_deadband_m = vertical_deadband_m;
   options.max_hit_range_m = max_hit_range_m;
   options.disparity_min_support = disparity_min_support;
-  if (Status s = options.validate(); !s) return Status::invalid("mapper: " + s.message());
+  return options;
+}
+
+Status MapperConfig::validate() const {
+  Result<occupancy::OccupancyGridOptions> options = gridOptions();
+  if (!options) return options.status();
+  if (Status s = options.value().validate(); !s) return Status::invalid("mapper: " + s.message());
   if (keyframe_every < 1 || keyframe_every > 100000)
     return Status::invalid("mapper: keyframe_every must be in [1, 100000]");
   return Status::ok();
@@ -19,11 +25,7 @@ Status MapperConfig::validate() const {
 
 Result<MapperNode> MapperNode::create(const MapperConfig& config) {
   if (Status s = config.validate(); !s) return s;
-  occupancy::OccupancyGridOptions options = occupancy::parseGridSpec(config.map).value().options;
-  options.vertical_deadband_m = config.vertical_deadband_m;
-  options.max_hit_range_m = config.max_hit_range_m;
-  options.disparity_min_support = config.disparity_min_support;
-  Result<occupancy::OccupancyGrid> grid = occupancy::OccupancyGrid::create(options);
+  Result<occupancy::OccupancyGrid> grid = occupancy::OccupancyGrid::create(config.gridOptions().value());
   if (!grid) return grid.status();
   return MapperNode(config, std::move(grid).value());
 }

@@ -32,6 +32,8 @@ struct MapperConfig {
   int disparity_min_support = 0;
   std::uint64_t epoch = 1;  // identifies this mapper's run (the service sets its start time): consumers
                             // notice a restarted mapper, whose delta sequence starts again at 1
+  // The grid's options: the map spec's, with the settings above.
+  Result<occupancy::OccupancyGridOptions> gridOptions() const;
   Status validate() const;
 };
 

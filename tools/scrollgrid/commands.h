@@ -7,6 +7,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "scrollgrid/flight/flight.h"
 #include "scrollgrid/sim/forest.h"
 
 namespace scrollgrid::tools {
@@ -50,8 +51,12 @@ inline void addDepthFilterOption(CLI::App* cmd, std::string* filter) {
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
 }
-inline bool depthFilterOn(const std::string& filter, const std::string& planner) {
-  return filter == "on" || (filter == "auto" && planner == "safe");
+// Sets config's depth filter from --depth-filter.
+inline void applyDepthFilter(const std::string& filter, flight::FlightConfig* config) {
+  if (filter == "on" || (filter == "auto" && config->planner == "safe")) {
+    config->max_hit_range_m = kFilterHitRangeM;
+    config->disparity_min_support = kFilterMinSupport;
+  }
 }
 
 // Each registers its subcommand on app and sets *run to the function that executes it (returns the exit

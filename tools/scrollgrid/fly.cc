@@ -105,10 +105,7 @@ int runFly(FlyOptions& o) {
   }
   o.config.camera.mode = mode.value();
   o.config.yaw_along_velocity = yawAlongVelocity(o.yaw, o.config.planner);
-  if (depthFilterOn(o.depth_filter, o.config.planner)) {
-    o.config.max_hit_range_m = kFilterHitRangeM;
-    o.config.disparity_min_support = kFilterMinSupport;
-  }
+  applyDepthFilter(o.depth_filter, &o.config);
   if (Status s = o.config.validate(); !s) {
     std::fprintf(stderr, "fly: %s\n", s.message().c_str());
     return 2;

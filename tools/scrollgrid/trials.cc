@@ -44,10 +44,7 @@ int runTrialsCommand(TrialsOptions& o) {
   }
   o.config.flight.camera.mode = mode.value();
   o.config.flight.yaw_along_velocity = yawAlongVelocity(o.yaw, o.config.flight.planner);
-  if (depthFilterOn(o.depth_filter, o.config.flight.planner)) {
-    o.config.flight.max_hit_range_m = kFilterHitRangeM;
-    o.config.flight.disparity_min_support = kFilterMinSupport;
-  }
+  applyDepthFilter(o.depth_filter, &o.config.flight);
   if (!o.config.worlds.empty()) o.config.forests = static_cast<int>(o.config.worlds.size());
   // Every world file is read before anything is flown: a bad one is refused whole.
   for (const std::string& w : o.config.worlds) {

@@ -28,4 +28,5 @@ planner:
                        # mapper's depth filter; services/README.md) | guided (search-initialised) | ewok (the thesis)
   map: multires64x32L3@0.15
   max_velocity_m_s: 5.0  # a cap: the goal's limit (sim.max_velocity_m_s) is flown when lower
-  rate_hz: 2.0
+  rate_hz: 10.0        # ticks at least this often ...
+  tick_on_field: true  # ... and on every new distance field (a refused commit is retried on the next)

@@ -59,6 +59,27 @@ inline void applyDepthFilter(const std::string& filter, flight::FlightConfig* co
   }
 }
 
+// --plan-rate auto|HZ: the EDT's and the planner's tick rate (FlightConfig::plan_rate_hz). auto: 10 Hz
+// for the safe planner (a refused commit is retried on the next field, docs/PLANNING.md, "The safe
+// stop"), else 2 Hz, one tick per knot (REFERENCE.md).
+inline void addPlanRateOption(CLI::App* cmd, std::string* rate) {
+  cmd->add_option("--plan-rate", *rate, "EDT and replanning rate, Hz, 0.1-50, or auto (10 for safe, else 2)")
+      ->check([](const std::string& v) -> std::string {
+        if (v == "auto") return "";
+        try {
+          std::size_t used = 0;
+          const double hz = std::stod(v, &used);
+          if (used == v.size() && hz >= 0.1 && hz <= 50.0) return "";
+        } catch (const std::exception&) {
+        }
+        return "--plan-rate is auto or a rate in [0.1, 50] Hz, not '" + v + "'";
+      })
+      ->capture_default_str();
+}
+inline void applyPlanRate(const std::string& rate, flight::FlightConfig* config) {
+  config->plan_rate_hz = rate != "auto" ? std::stod(rate) : config->planner == "safe" ? 10.0 : 2.0;
+}
+
 // Each registers its subcommand on app and sets *run to the function that executes it (returns the exit
 // code).
 void addMemoryCommand(CLI::App& app, std::function<int()>* run);

@@ -24,6 +24,7 @@ struct FlyOptions {
   std::string camera = "noisy";
   std::string yaw = "auto";
   std::string depth_filter = "auto";
+  std::string plan_rate = "auto";
   std::string out = "results/fly";
   bool quiet = false;
 };
@@ -106,6 +107,7 @@ int runFly(FlyOptions& o) {
   o.config.camera.mode = mode.value();
   o.config.yaw_along_velocity = yawAlongVelocity(o.yaw, o.config.planner);
   applyDepthFilter(o.depth_filter, &o.config);
+  applyPlanRate(o.plan_rate, &o.config);
   if (Status s = o.config.validate(); !s) {
     std::fprintf(stderr, "fly: %s\n", s.message().c_str());
     return 2;
@@ -254,12 +256,10 @@ void addFlyCommand(CLI::App& app, std::function<int()>* run) {
   cmd->add_option("--camera-rate", c.camera_rate_hz, "Camera and mapping rate, Hz")
       ->capture_default_str()
       ->check(CLI::Range(1.0, 200.0));
-  cmd->add_option("--plan-rate", c.plan_rate_hz, "EDT and replanning rate, Hz")
-      ->capture_default_str()
-      ->check(CLI::Range(0.1, 50.0));
   cmd->add_flag("--delay-plans", c.delay_plans, "Commit each plan after its measured compute time");
   addYawOption(cmd, &o.yaw);
   addDepthFilterOption(cmd, &o.depth_filter);
+  addPlanRateOption(cmd, &o.plan_rate);
   cmd->add_option("--robot-radius", c.monitor.robot_radius_m, "Collision radius of the outcome, m")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 5.0));

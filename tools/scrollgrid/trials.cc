@@ -25,6 +25,7 @@ struct TrialsOptions {
   std::string camera = "noisy";
   std::string yaw = "auto";
   std::string depth_filter = "auto";
+  std::string plan_rate = "auto";
   std::string out = "results/trials";
   bool resume = false;
 };
@@ -45,6 +46,7 @@ int runTrialsCommand(TrialsOptions& o) {
   o.config.flight.camera.mode = mode.value();
   o.config.flight.yaw_along_velocity = yawAlongVelocity(o.yaw, o.config.flight.planner);
   applyDepthFilter(o.depth_filter, &o.config.flight);
+  applyPlanRate(o.plan_rate, &o.config.flight);
   if (!o.config.worlds.empty()) o.config.forests = static_cast<int>(o.config.worlds.size());
   // Every world file is read before anything is flown: a bad one is refused whole.
   for (const std::string& w : o.config.worlds) {
@@ -162,6 +164,7 @@ void addTrialsCommand(CLI::App& app, std::function<int()>* run) {
   cmd->add_flag("--delay-plans", c.flight.delay_plans, "Commit each plan after its measured compute time");
   addYawOption(cmd, &o.yaw);
   addDepthFilterOption(cmd, &o.depth_filter);
+  addPlanRateOption(cmd, &o.plan_rate);
   cmd->add_option("--robot-radius", c.flight.monitor.robot_radius_m,
                   "Collision radius of the outcome, m (REFERENCE.md: 0.35; report 0.25 and 0.5 too)")
       ->capture_default_str()

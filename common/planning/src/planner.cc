@@ -395,10 +395,13 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
   out.look_at_m = cost_.endpointTarget().position_m;
   cost_.setField(nullptr);  // the field is only borrowed for the tick
 
-  // 4. Commit the first free point, unless the tick is more than dt/2 early.
+  // 4. Commit the first free point, unless the tick is more than dt/2 early. With safe_stop a refused
+  // plan commits nothing: the vehicle flies the stop committed before in any case, and a later tick, on
+  // a newer map, may still commit a plan before the vehicle enters that point's segment (step 1 commits
+  // the stop's points it has entered).
   if (commit_now) {
     if (options_.safe_stop) {
-      commitSafe(reason, std::move(plan_stop), &out.committed_m);
+      if (reason == FallbackReason::kNone) commitSafe(reason, std::move(plan_stop), &out.committed_m);
     } else {
       commitFirstFree(&out.committed_m);
     }

@@ -209,6 +209,38 @@ TEST(SafeStop, ALateTickCommitsTheStopsPoints) {
     EXPECT_LT((late.value().committed_m[i] - flown.controlPoint(6 + i)).norm(), 1e-15);
 }
 
+// A tick whose plan is refused commits nothing; a later tick before the vehicle reaches that point's
+// segment, on a map that has seen more, commits its plan instead of the stop.
+TEST(SafeStop, ARefusedCommitIsRetriedByTheNextTick) {
+  GuidedPlanner sut = makeSafe();
+  const test::AnalyticField open = withGround(test::AnalyticField(1.0));
+  PartlySeenField seen(open, 100.0), blind(open, 0.3);
+  const LineReference ref = LineReference::create(Vector3(0, 0, 1), Vector3(30, 0, 1), 1.5, 0.0).value();
+  Result<TickReport> first = sut.tick(VehicleState{0.0, Vector3(0, 0, 1), Vector3::Zero()}, seen, ref);
+  ASSERT_TRUE(first.isOk());
+  ASSERT_EQ(first.value().fallback, FallbackReason::kNone);
+  const UniformBspline flown = first.value().flown;
+  const auto stateAt = [&](double t) { return VehicleState{t, flown.evaluate(t), flown.evaluate(t, 1)}; };
+
+  blind.setStampS(0.3);
+  Result<TickReport> refused = sut.tick(stateAt(0.3), blind, ref);
+  ASSERT_TRUE(refused.isOk());
+  EXPECT_EQ(refused.value().fallback, FallbackReason::kUnsafeStop);
+  EXPECT_TRUE(refused.value().committed_m.empty());
+  ASSERT_EQ(refused.value().flown.numControlPoints(), flown.numControlPoints());
+  EXPECT_DOUBLE_EQ(refused.value().flown.startTimeS(), flown.startTimeS());
+  for (int i = 0; i < flown.numControlPoints(); ++i)
+    EXPECT_EQ(refused.value().flown.controlPoint(i), flown.controlPoint(i)) << "what is flown is unchanged";
+
+  seen.setStampS(0.4);
+  Result<TickReport> retried = sut.tick(stateAt(0.4), seen, ref);
+  ASSERT_TRUE(retried.isOk());
+  EXPECT_EQ(retried.value().fallback, FallbackReason::kNone);
+  ASSERT_EQ(retried.value().committed_m.size(), 1u);
+  EXPECT_GT((retried.value().committed_m[0] - flown.controlPoint(6)).norm(), 1e-3)
+      << "the plan's point is committed, not the stop's";
+}
+
 TEST(SafeStop, AWallAcrossTheLineIsFlownAround) {
   // 8 m wide, 4 m high: around one side.
   const test::AnalyticField wall = withGround(test::makeWall(8.0, 1.0, -4.0, 4.0, 4.0));

@@ -46,7 +46,9 @@ struct FlightConfig {
   // to catch up after a detour without exceeding the limit.
   double reference_speed_fraction = 0.75;
   double camera_rate_hz = 20.0;
-  double plan_rate_hz = 2.0;  // also the planner's knot spacing 1 / dt of REFERENCE.md
+  // EDT and replanning ticks; 2 Hz is one tick per knot (dt 0.5 s, REFERENCE.md). Faster ticks replan
+  // between knots (and, for the safe planner, retry a refused commit on the newer map).
+  double plan_rate_hz = 2.0;
   // Commit each plan only after its measured compute time (EDT update + optimisation) has passed in
   // simulated time, as a vehicle with this computer would; off: plans take effect at once.
   bool delay_plans = false;

@@ -17,7 +17,9 @@
 // to rest, never the plan itself: a plan's first free point is committed only when the stop that then
 // follows it is dynamically feasible and keeps stop_margin_m from all space the map has not seen free
 // (DistanceField::seenFreeDistanceM: obstacles and unknown space); otherwise (and on every fallback) the
-// vehicle goes on along the stop committed before, one point per commit.
+// vehicle goes on along the stop committed before: nothing is committed then, and every later tick
+// until the vehicle enters the point's segment may still commit a plan (ticks faster than dt retry a
+// refused commit on newer maps), after which the stop's point is committed as it was flown (step 1).
 
 #include <chrono>
 #include <cstddef>

@@ -20,7 +20,7 @@ mapper:
   disparity_min_support: 2    # and isolated disparities dropped (0: off)
 edt:
   map: multires64x32L3@0.15
-  rate_hz: 40.0        # at most (the EDT's own rate; deltas in between are coalesced): in practice every delta
+  rate_hz: 10.0        # the EDT's own rate; deltas in between are coalesced (40: every delta, docs/results/pipeline.md)
   truncation_m: 1.0
   threads: 1           # threads sharing each EDT pass (2 gained nothing here: five processes share two cores)
 planner:

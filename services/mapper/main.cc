@@ -32,7 +32,8 @@ int main(int argc, char** argv) {
       .read("scroll_ahead", &config.scroll_ahead)
       .read("vertical_deadband_m", &config.vertical_deadband_m)
       .read("max_hit_range_m", &config.max_hit_range_m)
-      .read("disparity_min_support", &config.disparity_min_support);
+      .read("disparity_min_support", &config.disparity_min_support)
+      .read("hit_guard", &config.hit_guard);
   if (!cfg.value().status()) return spdlog::error("{}", cfg.value().status().message()), 2;
   config.epoch = static_cast<std::uint64_t>(transport::nowNs());
   Result<MapperNode> node = MapperNode::create(config);

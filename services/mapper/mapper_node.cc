@@ -11,6 +11,7 @@ Result<occupancy::OccupancyGridOptions> MapperConfig::gridOptions() const {
   options.vertical_deadband_m = vertical_deadband_m;
   options.max_hit_range_m = max_hit_range_m;
   options.disparity_min_support = disparity_min_support;
+  options.hit_guard = hit_guard;
   return options;
 }
 

@@ -26,10 +26,12 @@ struct MapperConfig {
   // (occupancy::OccupancyGridOptions::vertical_deadband_m); 0: centred on every cell crossed.
   double vertical_deadband_m = 0.0;
   // The depth filter (occupancy::OccupancyGridOptions, docs/GRID.md): obstacles only within
-  // max_hit_range_m, isolated disparities (fewer than disparity_min_support agreeing neighbours) dropped;
-  // 0: off (the thesis). For planner: safe, 8 m and 2.
+  // max_hit_range_m, isolated disparities (fewer than disparity_min_support agreeing neighbours) dropped,
+  // a hit holding its neighbours against the image's misses (hit_guard); 0 / false: off (the thesis).
+  // For planner: safe, 8 m, 2 and true.
   double max_hit_range_m = 0.0;
   int disparity_min_support = 0;
+  bool hit_guard = false;
   std::uint64_t epoch = 1;  // identifies this mapper's run (the service sets its start time): consumers
                             // notice a restarted mapper, whose delta sequence starts again at 1
   // The grid's options: the map spec's, with the settings above.

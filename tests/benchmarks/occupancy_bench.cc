@@ -1,5 +1,6 @@
 // BM_Scroll/<grid> and BM_OccupancyUpdate/<grid>: one 160x120 disparity frame of a synthetic forest flight
-// (ranges up to 20 m, 3 m/s, 20 Hz) on the four grids of the thesis, finest cell 0.15 m.
+// (ranges up to 20 m, 3 m/s, 20 Hz) on the four grids of the thesis, finest cell 0.15 m;
+// BM_OccupancyUpdate/<grid>/hit_guard the same with OccupancyGridOptions::hit_guard (the safe planner's).
 
 #include <map>
 #include <string>
@@ -17,15 +18,15 @@ namespace {
 
 using test::kWarmupFrames;
 
-void BM_OccupancyUpdate(benchmark::State& state, const std::string& key) {
+void BM_OccupancyUpdate(benchmark::State& state, const std::string& key, bool hit_guard) {
   const auto& frames = test::forestFlightFrames();
-  occupancy::OccupancyGrid g = test::warmedForestGrid(key);
+  occupancy::OccupancyGrid g = test::warmedForestGrid(key, hit_guard);
   int k = kWarmupFrames;
   long long rays = 0;
   for (auto _ : state) {
     state.PauseTiming();
     if (k == static_cast<int>(frames.size())) {
-      g = test::warmedForestGrid(key);
+      g = test::warmedForestGrid(key, hit_guard);
       k = kWarmupFrames;
     }
     const sim::CameraFrame& f = frames[k++];
@@ -54,9 +55,12 @@ const int kRegistered = [] {
     benchmark::RegisterBenchmark(("BM_Scroll/" + s.key).c_str(), BM_Scroll, s.key)
         ->Unit(benchmark::kMillisecond)
         ->UseRealTime();
-    benchmark::RegisterBenchmark(("BM_OccupancyUpdate/" + s.key).c_str(), BM_OccupancyUpdate, s.key)
-        ->Unit(benchmark::kMillisecond)
-        ->UseRealTime();
+    for (const bool guard : {false, true}) {
+      benchmark::RegisterBenchmark(("BM_OccupancyUpdate/" + s.key + (guard ? "/hit_guard" : "")).c_str(),
+                                   BM_OccupancyUpdate, s.key, guard)
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
   }
   return 0;
 }();

@@ -311,10 +311,12 @@ TEST(Pipeline, MapperTakesTheDepthFilterAndRejectsBadValues) {
   MapperConfig c;
   c.max_hit_range_m = 8.0;
   c.disparity_min_support = 2;
+  c.hit_guard = true;
   Result<MapperNode> node = MapperNode::create(c);
   ASSERT_TRUE(node.isOk()) << node.status().message();
   EXPECT_EQ(node.value().grid().options().max_hit_range_m, 8.0);
   EXPECT_EQ(node.value().grid().options().disparity_min_support, 2);
+  EXPECT_TRUE(node.value().grid().options().hit_guard);
   c.max_hit_range_m = -1.0;
   EXPECT_FALSE(MapperNode::create(c).isOk());
   c.max_hit_range_m = 8.0;

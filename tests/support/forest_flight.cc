@@ -17,9 +17,10 @@ const std::vector<sim::CameraFrame>& forestFlightFrames() {
   return frames;
 }
 
-occupancy::OccupancyGrid warmedForestGrid(const std::string& key) {
-  occupancy::OccupancyGrid g =
-      occupancy::OccupancyGrid::create(occupancy::findThesisGrid(key)->options).value();
+occupancy::OccupancyGrid warmedForestGrid(const std::string& key, bool hit_guard) {
+  occupancy::OccupancyGridOptions options = occupancy::findThesisGrid(key)->options;
+  options.hit_guard = hit_guard;
+  occupancy::OccupancyGrid g = occupancy::OccupancyGrid::create(options).value();
   for (int k = 0; k < kWarmupFrames; ++k) {
     const sim::CameraFrame& f = forestFlightFrames()[k];
     (void)g.scrollTo(f.body_position_m).value();

@@ -18,7 +18,8 @@ inline constexpr int kTimedFrames = 60;
 
 // kWarmupFrames + kTimedFrames frames, rendered once per process.
 const std::vector<sim::CameraFrame>& forestFlightFrames();
-// The thesis grid `key` (uniform64, uniform256, multires64L3, multires64x32L3) after the warm-up frames.
-occupancy::OccupancyGrid warmedForestGrid(const std::string& key);
+// The thesis grid `key` (uniform64, uniform256, multires64L3, multires64x32L3), with hit_guard if asked
+// (OccupancyGridOptions), after the warm-up frames.
+occupancy::OccupancyGrid warmedForestGrid(const std::string& key, bool hit_guard = false);
 
 }  // namespace scrollgrid::test

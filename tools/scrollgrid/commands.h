@@ -37,26 +37,39 @@ inline bool yawAlongVelocity(const std::string& yaw, const std::string& planner)
 }
 
 // --depth-filter auto|on|off: the mapper's filter of the disparities (FlightConfig::max_hit_range_m,
-// disparity_min_support). on: obstacles only within kFilterHitRangeM (farther points clear their ray up
-// to it), and isolated disparities (fewer than kFilterMinSupport agreeing neighbours) dropped: without it
-// the safe planner's route search and stops meet the phantom obstacles of a matcher's gross errors and
-// of spurious far matches in the sky (docs/results/safe_planner.md). auto: on for the safe planner, else
-// off (the thesis).
+// disparity_min_support, hit_guard). on: obstacles only within kFilterHitRangeM (farther points clear
+// their ray up to it), and isolated disparities (fewer than kFilterMinSupport agreeing neighbours)
+// dropped: without it the safe planner's route search and stops meet the phantom obstacles of a matcher's
+// gross errors and of spurious far matches in the sky; and a hit holds the cells around it against the
+// image's misses, so that a branch seen edge-on is not cleared by the rays passing along it
+// (docs/results/safe_planner.md). auto: on for the safe planner, else off (the thesis).
+// --hit-guard auto|on|off sets the guard alone (auto: as the filter).
 inline constexpr double kFilterHitRangeM = 8.0;
 inline constexpr int kFilterMinSupport = 2;
-inline void addDepthFilterOption(CLI::App* cmd, std::string* filter) {
-  cmd->add_option("--depth-filter", *filter,
-                  "Mapper's disparity filter: on (obstacles within 8 m, isolated disparities dropped) | off "
-                  "| auto (on for the safe planner)")
+struct DepthFilterChoice {
+  std::string filter = "auto";
+  std::string hit_guard = "auto";
+};
+inline void addDepthFilterOption(CLI::App* cmd, DepthFilterChoice* choice) {
+  cmd->add_option("--depth-filter", choice->filter,
+                  "Mapper's disparity filter: on (obstacles within 8 m, isolated disparities dropped, hits "
+                  "guard their neighbours) | off | auto (on for the safe planner)")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--hit-guard", choice->hit_guard,
+                  "A hit holds the cells around it against the image's misses: on | off | auto (as "
+                  "--depth-filter)")
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
 }
-// Sets config's depth filter from --depth-filter.
-inline void applyDepthFilter(const std::string& filter, flight::FlightConfig* config) {
-  if (filter == "on" || (filter == "auto" && config->planner == "safe")) {
+// Sets config's depth filter from --depth-filter and --hit-guard.
+inline void applyDepthFilter(const DepthFilterChoice& choice, flight::FlightConfig* config) {
+  const bool on = choice.filter == "on" || (choice.filter == "auto" && config->planner == "safe");
+  if (on) {
     config->max_hit_range_m = kFilterHitRangeM;
     config->disparity_min_support = kFilterMinSupport;
   }
+  config->hit_guard = choice.hit_guard == "auto" ? on : choice.hit_guard == "on";
 }
 
 // --plan-rate auto|HZ: the EDT's and the planner's tick rate (FlightConfig::plan_rate_hz). auto: 10 Hz

@@ -23,7 +23,7 @@ struct FlyOptions {
   flight::FlightConfig config;
   std::string camera = "noisy";
   std::string yaw = "auto";
-  std::string depth_filter = "auto";
+  DepthFilterChoice depth_filter;
   std::string plan_rate = "auto";
   std::string out = "results/fly";
   bool quiet = false;

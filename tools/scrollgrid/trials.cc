@@ -24,7 +24,7 @@ struct TrialsOptions {
   flight::TrialsConfig config;
   std::string camera = "noisy";
   std::string yaw = "auto";
-  std::string depth_filter = "auto";
+  DepthFilterChoice depth_filter;
   std::string plan_rate = "auto";
   std::string out = "results/trials";
   bool resume = false;

@@ -122,6 +122,7 @@ Result<FlightResult> fly(const FlightConfig& config, const FlightProgress& progr
   occupancy::GridSpec spec = occupancy::parseGridSpec(config.map).value();
   spec.options.max_hit_range_m = config.max_hit_range_m;
   spec.options.disparity_min_support = config.disparity_min_support;
+  spec.options.hit_guard = config.hit_guard;
 
   Result<sim::Forest> forest = makeForest(config);
   if (!forest) return forest.status();

@@ -85,6 +85,7 @@ std::string campaignText(const TrialsConfig& c) {
   if (f.yaw_along_velocity) o << "yaw velocity\n";  // only then: older campaigns stay the same campaign
   if (f.max_hit_range_m > 0.0) o << "max_hit_range_m " << jsonNumber(f.max_hit_range_m) << "\n";
   if (f.disparity_min_support > 0) o << "disparity_min_support " << f.disparity_min_support << "\n";
+  if (f.hit_guard) o << "hit_guard 1\n";
   return o.str();
 }
 

@@ -15,8 +15,10 @@ using grid::Box;
 using grid::coveredBox;
 using grid::windowBox;
 
+// Within an image flags only grow: a hit wins over a guard, a guard over a miss, whatever the rays' order.
 constexpr std::uint8_t kMissFlag = 1;
-constexpr std::uint8_t kHitFlag = 2;  // a hit wins over a miss: flags only grow within an image
+constexpr std::uint8_t kGuardFlag = 2;  // next to a hit (hit_guard): the cell keeps its value
+constexpr std::uint8_t kHitFlag = 3;
 
 // Robot positions beyond this many finest cells from the origin are refused (int headroom for shifts).
 constexpr double kMaxAbsFineCells = 1 << 28;
@@ -252,6 +254,18 @@ void OccupancyGrid::markHit(int level, const Index3& cell) {
   const std::size_t i = geometry_.levelIndex(level, cell);
   if (flags_[i] == 0) touched_.push_back(static_cast<std::uint32_t>(i));
   flags_[i] = kHitFlag;
+  if (!options_.hit_guard) return;
+  for (int dx = -1; dx <= 1; ++dx) {
+    for (int dy = -1; dy <= 1; ++dy) {
+      for (int dz = -1; dz <= 1; ++dz) {
+        const Index3 n(cell.x() + dx, cell.y() + dy, cell.z() + dz);
+        if (!geometry_.isInside(level, n)) continue;
+        const std::size_t j = geometry_.levelIndex(level, n);
+        if (flags_[j] == 0) touched_.push_back(static_cast<std::uint32_t>(j));
+        if (flags_[j] < kGuardFlag) flags_[j] = kGuardFlag;
+      }
+    }
+  }
 }
 
 Point3 OccupancyGrid::withinHitRange(const Point3& origin_m, const Point3& end_m, bool* hit) const {
@@ -293,8 +307,13 @@ void OccupancyGrid::applyMarks(UpdateReport* report) {
   for (const std::uint32_t i : touched_) {
     std::uint8_t& v = cells_[i];
     const std::uint8_t before = v;
-    v = flags_[i] == kHitFlag ? params().applyHit(v) : params().applyMiss(v);
+    const std::uint8_t flag = flags_[i];
     flags_[i] = 0;
+    if (flag == kGuardFlag) {
+      ++report->guarded;
+      continue;
+    }
+    v = flag == kHitFlag ? params().applyHit(v) : params().applyMiss(v);
     if (params().state(v) != params().state(before)) {
       // Invert the circular index: the world cell is o + ((wrapped - o) & (d - 1)) per axis.
       const int level = static_cast<int>(i / n);
@@ -308,7 +327,7 @@ void OccupancyGrid::applyMarks(UpdateReport* report) {
       report->flipped.push_back({static_cast<std::int8_t>(level), cell, v});
     }
   }
-  report->cells_updated = static_cast<int>(touched_.size());
+  report->cells_updated = static_cast<int>(touched_.size()) - report->guarded;
   touched_.clear();
 }
 

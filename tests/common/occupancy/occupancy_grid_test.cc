@@ -1,10 +1,12 @@
 #include "scrollgrid/occupancy/occupancy_grid.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <limits>
 #include <map>
+#include <set>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -379,6 +381,125 @@ TEST(OccupancyGridTest, DisparityMinSupportIntegratesTheFilteredImage) {
   EXPECT_EQ(a.exportState().cells, b.exportState().cells);
   o.disparity_min_support = 9;
   EXPECT_FALSE(OccupancyGrid::create(o).isOk());
+}
+
+// hit_guard: an image updates every cell as without it, except the cells next to a hit end cell (its 26
+// neighbours in its level) that hold no hit end of their own: they keep the value they had. Checked
+// against that definition (the rays' cells from castRay) on random clouds over random earlier states.
+TEST(OccupancyGridTest, HitGuardEqualsItsDefinitionOnRandomClouds) {
+  for (int seed = 0; seed < 30; ++seed) {
+    SCOPED_TRACE(seed);
+    auto rng = test::seededRng(900 + seed);
+    OccupancyGridOptions o = OccupancyGridOptions::multires({16, 16, 8}, 3, 0.25);
+    OccupancyGrid plain = OccupancyGrid::create(o).value();
+    o.hit_guard = true;
+    OccupancyGrid guarded = OccupancyGrid::create(o).value();
+    const grid::Geometry& geo = plain.geometry();
+    const Point3 lo = geo.outerLoM(), hi = geo.outerHiM();
+    std::uniform_real_distribution<double> ux(lo.x() - 1.0, hi.x() + 1.0), uy(lo.y() - 1.0, hi.y() + 1.0),
+        uz(lo.z() - 1.0, hi.z() + 1.0), near(-1.5, 1.5);
+    const auto cloud = [&](int n) {
+      std::vector<Point3> points;
+      for (int k = 0; k < n; ++k) {
+        // Half the points in a cluster (a surface's hits lie next to each other), half anywhere.
+        points.push_back(k % 2 ? Point3(ux(rng), uy(rng), uz(rng))
+                               : Point3(2.0 + 0.3 * near(rng), near(rng), 0.5 * near(rng)));
+      }
+      return points;
+    };
+    const Point3 origin(0.1, 0.2, 0.3);
+    // Earlier images, the same for both grids (without the guard), give cells of every state.
+    for (int k = 0; k < 3; ++k) {
+      const std::vector<Point3> before = cloud(40);
+      ASSERT_TRUE(plain.integratePoints(origin, before).isOk());
+      ASSERT_TRUE(guarded.importState(plain.exportState()).isOk());
+    }
+    const OccupancyGrid prior = plain;
+    const std::vector<Point3> points = cloud(60);
+    (void)plain.integratePoints(origin, points).value();
+    const UpdateReport r = guarded.integratePoints(origin, points).value();
+
+    std::map<std::pair<int, std::array<int, 3>>, bool> hit;  // (level, cell) -> is a hit end cell
+    for (const Point3& p : points) {
+      int level = -1;
+      Index3 cell;
+      if (castRay(
+              geo, o.caster, origin, p, [](int, const Index3&) {}, &level, &cell)) {
+        hit[{level, {cell.x(), cell.y(), cell.z()}}] = true;
+      }
+    }
+    std::set<std::pair<int, std::array<int, 3>>> held;
+    for (const auto& [key, unused] : hit) {
+      const auto& [level, c] = key;
+      for (int dx = -1; dx <= 1; ++dx)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dz = -1; dz <= 1; ++dz) {
+            const Index3 n(c[0] + dx, c[1] + dy, c[2] + dz);
+            const std::pair<int, std::array<int, 3>> nk{level, {n.x(), n.y(), n.z()}};
+            if (geo.isInside(level, n) && !hit.contains(nk)) held.insert(nk);
+          }
+    }
+    ASSERT_FALSE(held.empty());
+    int changed_by_guard = 0;
+    for (int l = 0; l < geo.numLevels(); ++l) {
+      grid::forEachCell(grid::windowBox(geo.offset(l), geo.dims()), [&](const Index3& v) {
+        const bool is_held = held.contains({l, {v.x(), v.y(), v.z()}});
+        const std::uint8_t expected = is_held ? prior.value(l, v) : plain.value(l, v);
+        ASSERT_EQ(guarded.value(l, v), expected) << "level " << l << " cell " << v.transpose();
+        if (is_held && plain.value(l, v) != prior.value(l, v)) ++changed_by_guard;
+      });
+    }
+    EXPECT_GT(changed_by_guard, 0);  // the guard held cells a miss would have changed
+    EXPECT_EQ(r.guarded, static_cast<int>(held.size()));
+  }
+}
+
+// A horizontal card seen nearly edge-on from below, as a fir's branch from flight height: the rays that
+// end further along the card pass through the cells it lies in. Without the guard they clear some of
+// them; with it every cell of the card within 3 m of the camera, where the hits lie at most a cell
+// apart along it, stays not free.
+TEST(OccupancyGridTest, HitGuardKeepsACardSeenEdgeOn) {
+  StereoCameraModel cam;  // 160x120, f = 112 px
+  const double card_z = 0.63, cell = 0.15;
+  const double card_x0 = 1.0, card_x1 = 4.0, card_half_y = 0.5, wall_x = 4.6;
+  const auto run = [&](bool hit_guard, int* free_cells, int* card_cells) {
+    OccupancyGridOptions o = OccupancyGridOptions::multires({64, 64, 32}, 1, cell);
+    o.hit_guard = hit_guard;
+    OccupancyGrid g = OccupancyGrid::create(o).value();
+    std::vector<float> disparity(static_cast<std::size_t>(cam.width_px * cam.height_px));
+    Point3 at(0.0, 0.0, 0.45);
+    for (int frame = 0; frame < 10; ++frame, at.x() += 0.05) {
+      const Eigen::Isometry3d pose = lookAlongX(at);
+      for (int v = 0; v < cam.height_px; ++v) {
+        for (int u = 0; u < cam.width_px; ++u) {
+          const Eigen::Vector3d ray_c((u - cam.cx_px) / cam.focal_px, (v - cam.cy_px) / cam.focal_px, 1.0);
+          const Eigen::Vector3d d = pose.linear() * ray_c;  // optical depth 1 along it
+          double t = (wall_x - at.x()) / d.x();             // a wall behind the card
+          if (d.z() > 0.0) {
+            const double tc = (card_z - at.z()) / d.z();
+            const Point3 p = at + tc * d;
+            if (p.x() >= card_x0 && p.x() <= card_x1 && std::abs(p.y()) <= card_half_y && tc < t) t = tc;
+          }
+          disparity[static_cast<std::size_t>(v * cam.width_px + u)] =
+              static_cast<float>(cam.focal_px * cam.baseline_m / t);
+        }
+      }
+      ASSERT_TRUE(g.integrateDisparity({disparity, cam, pose}).isOk());
+    }
+    *free_cells = *card_cells = 0;
+    for (double x = card_x0 + 0.5 * cell; x < at.x() + 3.0; x += cell) {
+      for (double y = -card_half_y + 0.5 * cell; y < card_half_y; y += cell) {
+        ++*card_cells;
+        if (g.params().state(g.valueAt(Point3(x, y, card_z))) == CellState::kFree) ++*free_cells;
+      }
+    }
+  };
+  int free_plain = 0, free_guarded = 0, cells = 0;
+  run(false, &free_plain, &cells);
+  run(true, &free_guarded, &cells);
+  EXPECT_GT(cells, 50);
+  EXPECT_GT(free_plain, 0) << "the card's cells cleared without the guard (21 of 119 when written)";
+  EXPECT_EQ(free_guarded, 0) << "of " << cells << " card cells";
 }
 
 // Distance from p to the axis-aligned box [lo, hi].

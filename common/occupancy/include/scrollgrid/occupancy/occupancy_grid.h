@@ -45,6 +45,12 @@ struct OccupancyGridOptions {
   // camera.h): a matcher's single-pixel gross errors would each mark a cell in the air occupied. 0 (the
   // thesis): every valid pixel is a ray.
   int disparity_min_support = 0;
+  // A hit also holds the 26 cells around its end cell (in its level) against the misses of the same image:
+  // they keep their value. A surface seen at a grazing angle (a branch card edge-on, the ground far ahead)
+  // gets a hit only every cell or two, and the rays ending further along it pass through the cells it
+  // crosses in between, so without the guard they clear cells the surface lies in
+  // (docs/results/safe_planner.md, "Grazes"). false (the thesis): every cell a ray crosses is a miss.
+  bool hit_guard = false;
 
   // Baseline uniform grid of REFERENCE.md: one level, ewok occupancy parameters.
   static OccupancyGridOptions uniformBaseline(int dim_cells, double cell_m);
@@ -78,6 +84,7 @@ struct UpdateReport {
   int skipped = 0;                  // invalid pixels or non-finite points
   int isolated = 0;                 // valid pixels dropped by the isolated-disparity filter (also skipped)
   int cells_updated = 0;            // distinct cells updated once each
+  int guarded = 0;                  // cells next to a hit, without one of their own, left as they were
   std::vector<CellChange> flipped;  // cells whose state changed, with their new value
 };
 
@@ -161,7 +168,7 @@ class OccupancyGrid {
   OccupancyGridOptions options_;
   grid::Geometry geometry_;
   std::vector<std::uint8_t> cells_;      // all levels, level-major, circular order within a level
-  std::vector<std::uint8_t> flags_;      // per image: 0 untouched, kMissFlag, kHitFlag
+  std::vector<std::uint8_t> flags_;      // per image: 0 untouched, kMissFlag, kGuardFlag, kHitFlag
   std::vector<std::uint32_t> touched_;   // levelIndex of every flagged cell, in first-touch order
   std::vector<std::uint64_t> end_keys_;  // scratch for skipping duplicate end cells along an image row
   std::vector<float> filtered_;          // scratch: the image after the isolated-disparity filter

@@ -19,6 +19,7 @@ struct Candidate {
   double total = std::numeric_limits<double>::infinity();
   double clearance_m = -std::numeric_limits<double>::infinity();
   bool within_limits = false;  // passes the dynamic-limit check (RecedingHorizonPlanner::peakDynamics)
+  bool stop_clear = true;      // safe_stop: its stop passes (RecedingHorizonPlanner::planStopIsClear)
   OptimizerOutcome outcome = OptimizerOutcome::kFailed;
   int source = kWarm;
 };
@@ -140,16 +141,19 @@ RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
       const std::vector<Vector3> pts = cost_.windowPoints(x.data());
       c.clearance_m = checkedClearanceM(pts, in.field);
       c.within_limits = !peakDynamics(pts).beyond_limits;
+      if (options_.safe_stop) c.stop_clear = planStopIsClear(pts, in.state, in.field);
     }
     c.x = std::move(x);
     cands.push_back(std::move(c));
     return true;
   };
-  auto anyClear = [&] {
-    return std::any_of(cands.begin(), cands.end(), [&](const Candidate& c) {
-      return c.outcome != OptimizerOutcome::kFailed && c.clearance_m >= min_clear;
-    });
+  // Clear: usable, the clearance kept, and (safe_stop) a stop that may be committed, so that restarts are
+  // tried, and another candidate chosen, when the cheapest plan's stop would be refused (a vehicle under
+  // a crown otherwise hovered for 45 s, every tick refusing the same warm-started plan).
+  auto isClear = [&](const Candidate& c) {
+    return c.outcome != OptimizerOutcome::kFailed && c.clearance_m >= min_clear && c.stop_clear;
   };
+  auto anyClear = [&] { return std::any_of(cands.begin(), cands.end(), isClear); };
 
   // The corridor first (bounded by the budget), so that both main candidates share what is left.
   const std::vector<double> warm = currentFree();
@@ -237,7 +241,7 @@ RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
   const Candidate* best = nullptr;
   for (const bool need_limits : {true, false}) {
     for (const Candidate& c : cands) {
-      if (c.outcome == OptimizerOutcome::kFailed || c.clearance_m < min_clear) continue;
+      if (!isClear(c)) continue;
       if (need_limits && !c.within_limits) continue;
       if (best == nullptr) {
         best = &c;
@@ -248,9 +252,13 @@ RecedingHorizonPlanner::SolveOutput GuidedPlanner::solve(const SolveInput& in) {
     }
     if (best != nullptr) break;
   }
-  if (best == nullptr) {  // nothing clear: the cheapest usable one (the base class will brake)
+  // Nothing clear: the cheapest keeping the clearance (its stop refused), else the cheapest usable one;
+  // the base class refuses it and the vehicle flies its committed stop.
+  for (const bool need_clearance : {true, false}) {
+    if (best != nullptr) break;
     for (const Candidate& c : cands) {
-      if (c.outcome != OptimizerOutcome::kFailed && (best == nullptr || c.total < best->total)) best = &c;
+      if (c.outcome == OptimizerOutcome::kFailed || (need_clearance && c.clearance_m < min_clear)) continue;
+      if (best == nullptr || c.total < best->total) best = &c;
     }
   }
   if (best == nullptr) {

@@ -163,6 +163,18 @@ RecedingHorizonPlanner::StopCheck RecedingHorizonPlanner::checkStop(const Unifor
   return out;
 }
 
+bool RecedingHorizonPlanner::planStopIsClear(const std::vector<Vector3>& pts, const VehicleState& state,
+                                             const DistanceField& field, std::vector<Vector3>* stop) const {
+  UniformBspline next = window_;
+  next.controlPoints() = pts;
+  next.pushBack(next.controlPoints().back());
+  next.dropFront(1);
+  std::vector<Vector3> resting = restingFreePoints(next, options_.num_fixed);
+  const bool clear = checkStop(flownOf(next, options_.num_fixed, resting), state, field).clear;
+  if (stop != nullptr) *stop = std::move(resting);
+  return clear;
+}
+
 bool RecedingHorizonPlanner::fieldIsStale(const DistanceField& field, double time_s) const {
   const double stamp = field.stampS();
   if (std::isnan(stamp)) return !options_.accept_unstamped_field;
@@ -358,7 +370,7 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
     // (EndpointTiming::kProgress) when the clock's target is used: that target has run ahead of a
     // vehicle that fell behind, and braking for it again at every tick would leave the vehicle
     // hovering while the target runs away.
-    const SolveInput in{seen, reference, state.time_s, started};
+    const SolveInput in{seen, reference, state, state.time_s, started};
     reason = optimiseAndJudge(in, &out);
     if (reason == FallbackReason::kDynamicLimits && options_.endpoint_timing == EndpointTiming::kTime) {
       cost_.setEndpointTarget(endpointTarget(reference, EndpointTiming::kProgress));
@@ -372,13 +384,9 @@ Result<TickReport> RecedingHorizonPlanner::tick(const VehicleState& state, const
   // 4 (safe_stop). The stop that would follow the plan's next point is checked before it is committed.
   const bool commit_now = state.time_s >= window_.startTimeS() - 0.5 * dt;
   std::vector<Vector3> plan_stop;
-  if (options_.safe_stop && reason == FallbackReason::kNone && commit_now) {
-    UniformBspline next = window_;
-    next.pushBack(next.controlPoints().back());
-    next.dropFront(1);
-    plan_stop = restingFreePoints(next, options_.num_fixed);
-    if (!checkStop(flownOf(next, options_.num_fixed, plan_stop), state, seen).clear)
-      reason = FallbackReason::kUnsafeStop;
+  if (options_.safe_stop && reason == FallbackReason::kNone && commit_now &&
+      !planStopIsClear(window_.controlPoints(), state, seen, &plan_stop)) {
+    reason = FallbackReason::kUnsafeStop;
   }
   if (reason != FallbackReason::kNone) {
     const std::vector<Vector3> brake =

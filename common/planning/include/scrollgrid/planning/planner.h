@@ -175,6 +175,7 @@ class RecedingHorizonPlanner : public Planner {
   struct SolveInput {
     const DistanceField& field;
     const GlobalReference& reference;
+    const VehicleState& state;
     double time_s;
     std::chrono::steady_clock::time_point started;
   };
@@ -215,6 +216,10 @@ class RecedingHorizonPlanner : public Planner {
   // counts as free) and stays within the acceleration limit (see PlannerOptions::safe_stop). NaN fails.
   StopCheck checkStop(const UniformBspline& flown, const VehicleState& state,
                       const DistanceField& field) const;
+  // safe_stop: whether the window with control points pts may be committed: the stop that would follow
+  // its next point (returned in *stop when given) passes checkStop. What step 4 checks before a commit.
+  bool planStopIsClear(const std::vector<Vector3>& pts, const VehicleState& state, const DistanceField& field,
+                       std::vector<Vector3>* stop = nullptr) const;
   // Samples of the checked span of the window with control points pts: from the first free segment to
   // the window's end or check_horizon_s, check_samples_per_segment per segment, of the given derivative.
   // After a reset the span starts at segment 0 (the re-initialised segment is flown unchecked otherwise).

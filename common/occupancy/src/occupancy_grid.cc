@@ -17,7 +17,7 @@ using grid::windowBox;
 
 // Within an image flags only grow: a hit wins over a guard, a guard over a miss, whatever the rays' order.
 constexpr std::uint8_t kMissFlag = 1;
-constexpr std::uint8_t kGuardFlag = 2;  // next to a hit (hit_guard): the cell keeps its value
+constexpr std::uint8_t kGuardFlag = 2;  // unknown, next to a hit (hit_guard): the cell stays unknown
 constexpr std::uint8_t kHitFlag = 3;
 
 // Robot positions beyond this many finest cells from the origin are refused (int headroom for shifts).
@@ -261,6 +261,7 @@ void OccupancyGrid::markHit(int level, const Index3& cell) {
         const Index3 n(cell.x() + dx, cell.y() + dy, cell.z() + dz);
         if (!geometry_.isInside(level, n)) continue;
         const std::size_t j = geometry_.levelIndex(level, n);
+        if (params().state(cells_[j]) != CellState::kUnknown) continue;
         if (flags_[j] == 0) touched_.push_back(static_cast<std::uint32_t>(j));
         if (flags_[j] < kGuardFlag) flags_[j] = kGuardFlag;
       }

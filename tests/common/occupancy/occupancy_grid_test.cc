@@ -383,8 +383,8 @@ TEST(OccupancyGridTest, DisparityMinSupportIntegratesTheFilteredImage) {
   EXPECT_FALSE(OccupancyGrid::create(o).isOk());
 }
 
-// hit_guard: an image updates every cell as without it, except the cells next to a hit end cell (its 26
-// neighbours in its level) that hold no hit end of their own: they keep the value they had. Checked
+// hit_guard: an image updates every cell as without it, except the unknown cells next to a hit end cell
+// (among its 26 neighbours in its level) that hold no hit end of their own: they stay unknown. Checked
 // against that definition (the rays' cells from castRay) on random clouds over random earlier states.
 TEST(OccupancyGridTest, HitGuardEqualsItsDefinitionOnRandomClouds) {
   for (int seed = 0; seed < 30; ++seed) {
@@ -436,7 +436,8 @@ TEST(OccupancyGridTest, HitGuardEqualsItsDefinitionOnRandomClouds) {
           for (int dz = -1; dz <= 1; ++dz) {
             const Index3 n(c[0] + dx, c[1] + dy, c[2] + dz);
             const std::pair<int, std::array<int, 3>> nk{level, {n.x(), n.y(), n.z()}};
-            if (geo.isInside(level, n) && !hit.contains(nk)) held.insert(nk);
+            if (geo.isInside(level, n) && !hit.contains(nk) && prior.state(level, n) == CellState::kUnknown)
+              held.insert(nk);
           }
     }
     ASSERT_FALSE(held.empty());
@@ -456,8 +457,7 @@ TEST(OccupancyGridTest, HitGuardEqualsItsDefinitionOnRandomClouds) {
 
 // A horizontal card seen nearly edge-on from below, as a fir's branch from flight height: the rays that
 // end further along the card pass through the cells it lies in. Without the guard they clear some of
-// them; with it every cell of the card within 3 m of the camera, where the hits lie at most a cell
-// apart along it, stays not free.
+// its cells within 3 m of the camera; with it less than half as many.
 TEST(OccupancyGridTest, HitGuardKeepsACardSeenEdgeOn) {
   StereoCameraModel cam;  // 160x120, f = 112 px
   const double card_z = 0.63, cell = 0.15;
@@ -498,8 +498,9 @@ TEST(OccupancyGridTest, HitGuardKeepsACardSeenEdgeOn) {
   run(false, &free_plain, &cells);
   run(true, &free_guarded, &cells);
   EXPECT_GT(cells, 50);
+  // Cells hit once and then missed in later images while no neighbour was hit still clear (7 when written).
   EXPECT_GT(free_plain, 0) << "the card's cells cleared without the guard (21 of 119 when written)";
-  EXPECT_EQ(free_guarded, 0) << "of " << cells << " card cells";
+  EXPECT_LE(2 * free_guarded, free_plain) << free_guarded << " of " << cells << " card cells free";
 }
 
 // Distance from p to the axis-aligned box [lo, hi].

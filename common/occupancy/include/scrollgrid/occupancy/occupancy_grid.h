@@ -45,11 +45,13 @@ struct OccupancyGridOptions {
   // camera.h): a matcher's single-pixel gross errors would each mark a cell in the air occupied. 0 (the
   // thesis): every valid pixel is a ray.
   int disparity_min_support = 0;
-  // A hit also holds the 26 cells around its end cell (in its level) against the misses of the same image:
-  // they keep their value. A surface seen at a grazing angle (a branch card edge-on, the ground far ahead)
-  // gets a hit only every cell or two, and the rays ending further along it pass through the cells it
-  // crosses in between, so without the guard they clear cells the surface lies in
-  // (docs/results/safe_planner.md, "Grazes"). false (the thesis): every cell a ray crosses is a miss.
+  // A hit also holds the unknown cells among the 26 around its end cell (in its level) against the misses
+  // of the same image: they stay unknown. A surface seen at a grazing angle (a branch card edge-on, the
+  // ground far ahead) gets a hit only every cell or two, and the rays ending further along it pass
+  // through the cells it crosses in between, so without the guard they clear cells the surface lies in
+  // (docs/results/safe_planner.md). Observed cells are not held: an occupied one held so stayed occupied
+  // as long as its neighbour was seen, and a matcher's errors in front of surfaces thickened them.
+  // false (the thesis): every cell a ray crosses is a miss.
   bool hit_guard = false;
 
   // Baseline uniform grid of REFERENCE.md: one level, ewok occupancy parameters.
@@ -84,7 +86,7 @@ struct UpdateReport {
   int skipped = 0;                  // invalid pixels or non-finite points
   int isolated = 0;                 // valid pixels dropped by the isolated-disparity filter (also skipped)
   int cells_updated = 0;            // distinct cells updated once each
-  int guarded = 0;                  // cells next to a hit, without one of their own, left as they were
+  int guarded = 0;                  // unknown cells next to a hit, without one of their own, left unknown
   std::vector<CellChange> flipped;  // cells whose state changed, with their new value
 };
 

@@ -146,12 +146,13 @@ RecedingHorizonPlanner::StopCheck RecedingHorizonPlanner::checkStop(const Unifor
     return (q - here).norm() <= options_.min_clearance_m ||
            (q - takeoff_m_).norm() <= options_.takeoff_free_radius_m;
   };
-  double start_clearance = 0.0;
+  // Where the vehicle is, not where flown's checked span starts: a candidate's spline starts at its next
+  // point, up to a knot ahead, and a start that close to an obstacle would excuse the whole stop.
+  const double start_clearance = field.seenFreeDistanceM(here, margin, free_anyway);
   for (int i = 0; i <= n; ++i) {
     const double t = t0 + span * i / n;
     const Vector3 p = flown.evaluate(t);
     const double d = field.seenFreeDistanceM(p, margin, free_anyway);
-    if (i == 0) start_clearance = d;
     out.clearance_m = std::isnan(d) ? -std::numeric_limits<double>::infinity() : std::min(out.clearance_m, d);
     if (max_accel > 0.0) feasible = feasible && flown.evaluate(t, 2).norm() <= max_accel;
   }

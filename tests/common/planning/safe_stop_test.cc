@@ -63,6 +63,34 @@ class JudgeProbe final : public RecedingHorizonPlanner {
   SolveOutput solve(const SolveInput&) override { return {}; }
 };
 
+// Exposes the stop check of the safe planner's options.
+class StopProbe final : public RecedingHorizonPlanner {
+ public:
+  StopProbe() : RecedingHorizonPlanner(GuidedOptions::safe().planner) {}
+  using RecedingHorizonPlanner::checkStop;
+  std::string_view name() const override { return "stop probe"; }
+  std::unique_ptr<Planner> clone() const override { return std::make_unique<StopProbe>(*this); }
+
+ private:
+  SolveOutput solve(const SolveInput&) override { return {}; }
+};
+
+// The escape from inside the margin is judged from where the vehicle is: a stop starting ahead of it
+// (a candidate's spline starts at its next point) next to an obstacle is not excused by that start.
+TEST(SafeStop, TheEscapeRuleStartsWhereTheVehicleIs) {
+  const StopProbe probe;
+  test::AnalyticField posts(1.0);
+  posts.addBox(test::Box{Vector3(0.8, 0.30, -1.0), Vector3(5.0, 1.0, 4.0)});  // 0.30 m beside the line
+  const int order = probe.options().order;
+  // At rest at (2, 0, 1), 0.30 m from the box, from t = 1 s on.
+  const UniformBspline at_rest(order, 0.5, 1.0, std::vector<Vector3>(order + 2, Vector3(2.0, 0.0, 1.0)));
+  const VehicleState clear_of_it{0.0, Vector3(0.0, 0.0, 1.0), Vector3::Zero()};  // 0.85 m from the box
+  EXPECT_FALSE(probe.checkStop(at_rest, clear_of_it, posts).clear);
+  // A vehicle that is inside the margin itself may stay there.
+  const VehicleState inside{1.0, Vector3(2.0, 0.0, 1.0), Vector3::Zero()};
+  EXPECT_TRUE(probe.checkStop(at_rest, inside, posts).clear);
+}
+
 std::vector<double> ramp(double from, double to, int n) {
   std::vector<double> d(n);
   for (int i = 0; i < n; ++i) d[i] = from + (to - from) * i / (n - 1);

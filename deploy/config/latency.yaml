@@ -18,7 +18,7 @@ mapper:
   vertical_deadband_m: 0.45   # the grid keeps its height while the camera stays within 0.45 m of its centre cell
   max_hit_range_m: 0.0        # depth filter (docs/GRID.md), off: 0; for planner: safe 8.0 (obstacles within 8 m)
   disparity_min_support: 0    # and 2 (isolated disparities dropped)
-  hit_guard: false            # and true (a hit holds the cells around it)
+  hit_guard: false            # and true (a hit holds the unknown cells around it)
 edt:
   map: multires64x32L3@0.15
   rate_hz: 40.0        # at most; in practice every delta (20 Hz)

@@ -27,8 +27,8 @@ struct MapperConfig {
   double vertical_deadband_m = 0.0;
   // The depth filter (occupancy::OccupancyGridOptions, docs/GRID.md): obstacles only within
   // max_hit_range_m, isolated disparities (fewer than disparity_min_support agreeing neighbours) dropped,
-  // a hit holding its neighbours against the image's misses (hit_guard); 0 / false: off (the thesis).
-  // For planner: safe, 8 m, 2 and true.
+  // a hit holding the unknown cells around it against the image's misses (hit_guard); 0 / false: off (the
+  // thesis). For planner: safe, 8 m, 2 and true.
   double max_hit_range_m = 0.0;
   int disparity_min_support = 0;
   bool hit_guard = false;

@@ -40,8 +40,8 @@ inline bool yawAlongVelocity(const std::string& yaw, const std::string& planner)
 // disparity_min_support, hit_guard). on: obstacles only within kFilterHitRangeM (farther points clear
 // their ray up to it), and isolated disparities (fewer than kFilterMinSupport agreeing neighbours)
 // dropped: without it the safe planner's route search and stops meet the phantom obstacles of a matcher's
-// gross errors and of spurious far matches in the sky; and a hit holds the cells around it against the
-// image's misses, so that a branch seen edge-on is not cleared by the rays passing along it
+// gross errors and of spurious far matches in the sky; and a hit holds the unknown cells around it
+// against the image's misses, so that a branch seen edge-on is not cleared by the rays passing along it
 // (docs/results/safe_planner.md). auto: on for the safe planner, else off (the thesis).
 // --hit-guard auto|on|off sets the guard alone (auto: as the filter).
 inline constexpr double kFilterHitRangeM = 8.0;
@@ -53,12 +53,12 @@ struct DepthFilterChoice {
 inline void addDepthFilterOption(CLI::App* cmd, DepthFilterChoice* choice) {
   cmd->add_option("--depth-filter", choice->filter,
                   "Mapper's disparity filter: on (obstacles within 8 m, isolated disparities dropped, hits "
-                  "guard their neighbours) | off | auto (on for the safe planner)")
+                  "guard the unknown cells around them) | off | auto (on for the safe planner)")
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
   cmd->add_option("--hit-guard", choice->hit_guard,
-                  "A hit holds the cells around it against the image's misses: on | off | auto (as "
-                  "--depth-filter)")
+                  "A hit holds the unknown cells around it against the image's misses: on | off | auto "
+                  "(as --depth-filter)")
       ->check(CLI::IsMember({"auto", "on", "off"}))
       ->capture_default_str();
 }

@@ -60,7 +60,8 @@ struct FlightConfig {
   double max_hit_range_m = 0.0;
   // ... and its isolated-disparity filter (OccupancyGridOptions::disparity_min_support); 0: off (the thesis).
   int disparity_min_support = 0;
-  // ... and a hit holding its neighbours against the image's misses (OccupancyGridOptions::hit_guard).
+  // ... and a hit holding the unknown cells around it against the image's misses
+  // (OccupancyGridOptions::hit_guard).
   bool hit_guard = false;
   bool deterministic = true;  // see planning::makePlanner
   EdtMode edt_mode = EdtMode::kAuto;

@@ -8,7 +8,9 @@
 #
 #   tools/full_campaign.sh [--no-build] [--idle] [--trees mesh|cone]
 #
-# --idle: at idle CPU priority (chrt -i 0). --trees: the forests' trees, forest_gen's meshes (the default;
+# --idle: at idle CPU priority (chrt -i 0); on this 2-core machine its threads still took about half a core
+# each from a normal-priority flight campaign beside it, so stop it (kill -STOP / -CONT) while measuring.
+# --trees: the forests' trees, forest_gen's meshes (the default;
 # docs/results/campaign_mesh/<part>/) or trunk-and-cone trees (docs/results/campaign_full/<part>/, where
 # the cone campaign of 2026-12-24 is kept). Work files in results/<that name>/<part>/ (paths.csv there is
 # not kept in docs: it grows to ~150 MB).

@@ -18,8 +18,8 @@ mapper:
   vertical_deadband_m: 0.45   # the grid keeps its height while the camera stays within 0.45 m of its centre cell
   max_hit_range_m: 8.0        # depth filter (docs/GRID.md) for planner: safe: obstacles within 8 m (0: off)
   disparity_min_support: 2    # and isolated disparities dropped (0: off)
-  hit_guard: false            # a hit holding the unknown cells around it (true): off with SGBM, seeds 5-10 arrived
-                              # in 2 of 6 with it, 6 of 6 without (docs/results/pipeline.md)
+  hit_guard: false            # a hit holding the unknown cells around it (true): off with SGBM, seeds 1-20 arrived
+                              # in 14 of 20 with it, 16 of 20 without (docs/results/pipeline.md)
 edt:
   map: multires64x32L3@0.15
   rate_hz: 10.0        # the EDT's own rate; deltas in between are coalesced (40: every delta, docs/results/pipeline.md)

@@ -51,10 +51,12 @@ class PartlySeenField final : public DistanceField {
   double stamp_s_ = 0.0;
 };
 
-// Exposes the clearance judgement.
+// Exposes the clearance judgement and the stop check, with the faithful planner's options by default.
 class JudgeProbe final : public RecedingHorizonPlanner {
  public:
-  JudgeProbe() : RecedingHorizonPlanner(PlannerOptions::ewok()) {}
+  explicit JudgeProbe(const PlannerOptions& options = PlannerOptions::ewok())
+      : RecedingHorizonPlanner(options) {}
+  using RecedingHorizonPlanner::checkStop;
   using RecedingHorizonPlanner::judgedClearanceM;
   std::string_view name() const override { return "probe"; }
   std::unique_ptr<Planner> clone() const override { return std::make_unique<JudgeProbe>(*this); }
@@ -63,22 +65,10 @@ class JudgeProbe final : public RecedingHorizonPlanner {
   SolveOutput solve(const SolveInput&) override { return {}; }
 };
 
-// Exposes the stop check of the safe planner's options.
-class StopProbe final : public RecedingHorizonPlanner {
- public:
-  StopProbe() : RecedingHorizonPlanner(GuidedOptions::safe().planner) {}
-  using RecedingHorizonPlanner::checkStop;
-  std::string_view name() const override { return "stop probe"; }
-  std::unique_ptr<Planner> clone() const override { return std::make_unique<StopProbe>(*this); }
-
- private:
-  SolveOutput solve(const SolveInput&) override { return {}; }
-};
-
 // The escape from inside the margin is judged from where the vehicle is: a stop starting ahead of it
 // (a candidate's spline starts at its next point) next to an obstacle is not excused by that start.
 TEST(SafeStop, TheEscapeRuleStartsWhereTheVehicleIs) {
-  const StopProbe probe;
+  const JudgeProbe probe(GuidedOptions::safe().planner);
   test::AnalyticField posts(1.0);
   posts.addBox(test::Box{Vector3(0.8, 0.30, -1.0), Vector3(5.0, 1.0, 4.0)});  // 0.30 m beside the line
   const int order = probe.options().order;
